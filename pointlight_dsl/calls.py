@@ -23,9 +23,12 @@ from .macros import MACROS
 
 ANGLE_WORDS = "an angle is a number of degrees or a string with a unit: '90deg', '0.25cycle', '1.5708rad', '0.5pi'"
 
+ANGLE_UNITS = ("deg", "cycle", "rad", "pi")
+_UNITS = "|".join(ANGLE_UNITS)
+
 # Linear: each digit can belong to one place only (no \d+\.?\d* ambiguity).
 _NUMBER = r"[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?"
-_ANGLE = re.compile(rf"\s*({_NUMBER})\s*(deg|cycle|rad|pi)\s*")
+_ANGLE = re.compile(rf"\s*({_NUMBER})\s*({_UNITS})\s*")
 
 
 def angle_cycles(value: float | int | str) -> float:
@@ -60,13 +63,13 @@ class Call:
 
 
 _TOKEN = re.compile(
-    rf"\s*(?:(?P<number>{_NUMBER})(?P<unit>deg|cycle|rad|pi)?(?![A-Za-z_])"
+    rf"\s*(?:(?P<number>{_NUMBER})(?P<unit>{_UNITS})?(?![A-Za-z_])"
     r"|(?P<name>[A-Za-z_][A-Za-z0-9_]*)|(?P<punct>[(),=+]))"
 )
 
 
 UNITS = ("deg", "cycle", "rad", "pi")
-_BAD_UNIT = re.compile(rf"\s*((?>{_NUMBER}))(?!(?:deg|cycle|rad|pi)(?![A-Za-z_]))([A-Za-z_]+)")
+_BAD_UNIT = re.compile(rf"\s*((?>{_NUMBER}))(?!(?:{_UNITS})(?![A-Za-z_]))([A-Za-z_]+)")
 
 
 class CallSyntaxError(ValueError):

@@ -12,6 +12,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from . import ir
+from .columns import Columns, columns
 from .diagnostics import Diagnostic
 from .evaluate import positions_at
 
@@ -38,30 +39,38 @@ def check_display(display: ir.Display, file: str | None = None, groups: list[Gro
         # A figure's warning names the dots it is about.
         return "" if len(g.dots) == 1 else f" (dot{'s' * (len(hits) != 1)} {', '.join(display.dots[k].name for k in hits)})"
 
+    cols = columns(display)
     nyquist = display.samples_per_cycle / 2
+    above = [axis.freq > nyquist for axis in cols.axes]
+    aliasing = set(np.concatenate([axis.owner[fast] for axis, fast in zip(cols.axes, above)]).tolist())
     for g in groups:
-        fast = sorted({c.freq for k in g.dots for axis in display.dots[k].axes for c in axis if c.freq > nyquist})
-        if fast:
-            hits = [k for k in g.dots if any(c.freq > nyquist for axis in display.dots[k].axes for c in axis)]
+        hits = [k for k in g.dots if k in aliasing]
+        if hits:
+            fast = sorted(set(np.concatenate([axis.freq[f & np.isin(axis.owner, hits)] for axis, f in zip(cols.axes, above)]).tolist()))
             warn(
                 g,
                 f"{g.label} has components above the Nyquist limit of {nyquist:g} cycles per display cycle{which(g, hits)} "
                 f"(freq {_freqs(fast)}): with {display.samples_per_cycle:g} samples per cycle they alias on screen",
                 "raise samples_per_cycle",
             )
-    _check_field(display, groups, warn)
+    _check_field(display, cols, groups, warn)
     # A display loops seamlessly only if every component completes whole
     # periods in M cycles; else the loop jumps (or, where the positions happen
     # to meet, the motion kinks).  A drifting dot is not meant to loop, nor
     # one out of sight at either end.
     n = display.frame_count
+    shown_at_ends = np.ones(len(display.dots), dtype=bool)
+    for frame in (0, n - 1):
+        shown = np.zeros(len(display.dots), dtype=bool)
+        shown[cols.win_dot[(cols.win_first <= frame) & (frame < cols.win_end)]] = True
+        shown_at_ends &= shown | ~cols.windowed
+    loops = shown_at_ends & ~(cols.drift_per_cycle != 0).any(axis=1)
     partial: dict[int, set] = {}
-    for k, d in enumerate(display.dots):
-        if d.drifts or not (d.visible is None or (_shown_at(d.visible, 0) and _shown_at(d.visible, n - 1))):
-            continue
-        found = {c.freq for axis in d.axes for c in axis if abs(c.freq * display.cycles - round(c.freq * display.cycles)) > 1e-9}
-        if found:
-            partial[k] = found
+    for axis in cols.axes:
+        turns = axis.freq * display.cycles
+        broken = (np.abs(turns - np.round(turns)) > 1e-9) & loops[axis.owner]
+        for k, f in zip(axis.owner[broken].tolist(), axis.freq[broken].tolist()):
+            partial.setdefault(k, set()).add(f)
     # Only the dots that might jump are evaluated, at both ends.
     jump = {}
     if partial:
@@ -89,29 +98,28 @@ def _freqs(freqs: list[float], shown: int = 8) -> str:
     return text + (f" and {len(freqs) - shown} more" if len(freqs) > shown else "")
 
 
-def _shown_at(windows: tuple, frame: int) -> bool:
-    return any(a <= frame < b for a, b in windows)
-
-
 def _frame_ranges(dot: ir.Dot, n: int) -> tuple[tuple[int, int], ...]:
     # The display is normalised: windows are merged and clipped already.
     return ((0, n),) if dot.visible is None else dot.visible
 
 
-def _check_field(display: ir.Display, groups: list[Group], warn) -> None:
+def _check_field(display: ir.Display, cols: Columns, groups: list[Group], warn) -> None:
     width, height = display.field
     n, v = display.frame_count, display.samples_per_cycle
     # sum(|amp|) and the drift over the frames shown bound each axis; only a
     # dot that might leave is evaluated, and only on the frames it is shown.
-    suspects = set()
-    for k, dot in enumerate(display.dots):
-        for a, b in _frame_ranges(dot, n):
-            t0, t1 = a / v, (b - 1) / v
-            for axis, comps in enumerate(dot.axes):
-                reach = sum(abs(c.amp) for c in comps)
-                c0, c1 = sorted((dot.center[axis] + dot.drift_per_cycle[axis] * t0, dot.center[axis] + dot.drift_per_cycle[axis] * t1))
-                if c0 - reach < 0 or c1 + reach > display.field[axis]:
-                    suspects.add(k)
+    # Each range of frames a dot is shown on: (0, n) for a dot always in sight.
+    always = np.flatnonzero(~cols.windowed)
+    ranged = np.concatenate([always, cols.win_dot])
+    t0 = np.concatenate([np.zeros(len(always)), cols.win_first / v])
+    t1 = np.concatenate([np.full(len(always), (n - 1) / v), (cols.win_end - 1) / v])
+    out = np.zeros(len(ranged), dtype=bool)
+    for axis, comps in enumerate(cols.axes):
+        reach = comps.reach()[ranged]
+        at0 = cols.center[ranged, axis] + cols.drift_per_cycle[ranged, axis] * t0
+        at1 = cols.center[ranged, axis] + cols.drift_per_cycle[ranged, axis] * t1
+        out |= (np.minimum(at0, at1) - reach < 0) | (np.maximum(at0, at1) + reach > display.field[axis])
+    suspects = set(ranged[out].tolist())
     for g in groups:
         hits = [k for k in g.dots if k in suspects]
         if not hits:

@@ -25,6 +25,7 @@ from . import figures as figs
 from . import ir, manipulations
 from .apparatus import resolve_lengths
 from .checks import Group, check_display
+from .columns import columns
 from .diagnostics import Diagnostic, SpecError, pointer, short
 from .fastcheck import validate_document
 from .limits import MAX_COMPONENTS, MAX_MACRO_CALLS, guarded
@@ -290,14 +291,20 @@ def _count_calls(doc: dict[str, Any], file: str | None) -> list[Diagnostic]:
 
 def _check_reach(display: ir.Display, file: str | None) -> None:
     """Every position a dot can take is a finite number: |center| + |drift| t + sum |amp|."""
-    for i, dot in enumerate(display.dots):
-        if max(len(dot.x), len(dot.y)) > MAX_COMPONENTS:
-            raise SpecError(Diagnostic(f"dot '{dot.name}' has more than {MAX_COMPONENTS:,} components on an axis", file=file, pointer=f"/dot/{i}"))
-        drift = getattr(dot, "drift_per_cycle", (0.0, 0.0))
-        for axis, comps in enumerate(dot.axes):
-            reach = abs(dot.center[axis]) + abs(drift[axis]) * display.cycles + sum(abs(c.amp) for c in comps)
-            if not np.isfinite(reach) or not all(np.isfinite(c.freq) and np.isfinite(c.phase_cycles) for c in comps):
-                raise SpecError(Diagnostic(f"dot '{dot.name}' would move to positions that are not finite numbers", file=file, pointer=f"/dot/{i}"))
+    cols = columns(display)
+    too_many = np.maximum(cols.axes[0].count, cols.axes[1].count) > MAX_COMPONENTS
+    if too_many.any():
+        i = int(np.argmax(too_many))
+        raise SpecError(Diagnostic(f"dot '{display.dots[i].name}' has more than {MAX_COMPONENTS:,} components on an axis", file=file, pointer=f"/dot/{i}"))
+    bad = np.zeros(len(display.dots), dtype=bool)
+    with np.errstate(over="ignore", invalid="ignore"):  # inf and nan are what is looked for
+        for axis, comps in enumerate(cols.axes):
+            reach = np.abs(cols.center[:, axis]) + np.abs(cols.drift_per_cycle[:, axis]) * display.cycles + comps.reach()
+            bad |= ~np.isfinite(reach)
+            bad[comps.owner[~(np.isfinite(comps.freq) & np.isfinite(comps.phase_cycles))]] = True
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise SpecError(Diagnostic(f"dot '{display.dots[i].name}' would move to positions that are not finite numbers", file=file, pointer=f"/dot/{i}"))
 
 
 def _dot(
@@ -428,4 +435,16 @@ def _expand(table: dict, place: tuple, text: str | None, file: str | None) -> tu
                 raise SpecError(Diagnostic(f"in motion {short(text)}: column {column}: {message}", file=file, pointer=pointer(place)))
             value = cycles
         kwargs[p.name] = value
-    return macro.expand(**kwargs)
+    try:
+        # Typed, so that 5 and 5.0 (equal, and equally hashed) are not one entry.
+        return _expanded(macro.name, tuple((k, type(v), v) for k, v in kwargs.items()))
+    except TypeError:  # an unhashable argument: nothing to share
+        return macro.expand(**kwargs)
+
+
+@lru_cache(maxsize=4096)
+def _expanded(name: str, kwargs: tuple) -> tuple[tuple[ir.Component, ...], tuple[ir.Component, ...]]:
+    """A macro's components, shared by every call with the same arguments
+    (thousands of dots often share a handful of motions; components are frozen)."""
+    x, y = MACROS[name].expand(**{k: v for k, _, v in kwargs})
+    return tuple(x), tuple(y)

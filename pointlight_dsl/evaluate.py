@@ -20,6 +20,7 @@ from typing import Iterator
 
 import numpy as np
 
+from .columns import columns
 from .ir import Display
 
 FIDELITIES = ("exact", "appendix")
@@ -141,22 +142,15 @@ class _Windowed:
     them at scattered (frame, dot) samples in one vectorised pass."""
 
     def __init__(self, display: Display):
-        self.index = np.array([d for d, dot in enumerate(display.dots) if dot.visible is not None], dtype=np.intp)
-        dots = [display.dots[d] for d in self.index]
-        self.dense = np.array([d for d, dot in enumerate(display.dots) if dot.visible is None], dtype=np.intp)
-        self.center = np.array([dot.center for dot in dots], dtype=np.float64).reshape(-1, 2)
-        self.drift = np.array([dot.drift_per_cycle for dot in dots], dtype=np.float64).reshape(-1, 2)
-        self.axes = []
-        for axis in range(2):
-            comps = [dot.axes[axis] for dot in dots]
-            k = max(map(len, comps), default=0)
-            pad = [(0.0, 0.0, 0.0)]
-            rows = [[(c.freq, c.amp, c.phase_cycles) for c in cs] + pad * (k - len(cs)) for cs in comps]
-            table = np.array(rows, dtype=np.float64).reshape(len(dots), k, 3)
-            # Padding is amp 0: it adds exactly 0.0 to a position.
-            self.axes.append((table[..., 0].copy(), table[..., 1].copy(), table[..., 2].copy()))
-        win = [(j, a, b) for j, dot in enumerate(dots) for a, b in dot.visible]
-        self.win_dot, self.win_first, self.win_end = (np.array(col, dtype=np.int64) for col in zip(*win)) if win else (np.zeros(0, np.int64),) * 3
+        cols = columns(display)
+        self.index = np.flatnonzero(cols.windowed)
+        self.dense = np.flatnonzero(~cols.windowed)
+        self.center = cols.center[self.index]
+        self.drift = cols.drift_per_cycle[self.index]
+        self.axes = [axis.padded(self.index) for axis in cols.axes]
+        # Windows name dots by their place among the windowed ones.
+        local = np.cumsum(cols.windowed) - 1
+        self.win_dot, self.win_first, self.win_end = local[cols.win_dot], cols.win_first, cols.win_end
 
     def samples(self, start: int, stop: int) -> tuple[np.ndarray, np.ndarray]:
         """(frame, local dot) of every visible sample in frames [start, stop)."""

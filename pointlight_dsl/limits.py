@@ -148,18 +148,20 @@ def file_kind(mode: int) -> str:
     return "a regular file" if stat.S_ISREG(mode) else "a special file"
 
 
+_CONTAINERS = (dict, list)
+
+
 def depth_exceeds(doc: object, limit: int = MAX_DEPTH) -> bool:
     """True if lists and tables nest deeper than ``limit`` (checked without recursion)."""
-    if not isinstance(doc, (dict, list)):
-        return False
-    stack = [(doc, 0)]
-    while stack:
-        node, depth = stack.pop()
+    # Level by level: a spec of thousands of dots is mostly numbers, and only
+    # containers are carried to the next level.
+    level = [doc] if type(doc) in _CONTAINERS else []
+    depth = 0
+    while level:
         if depth > limit:
             return True
-        # Only containers go on the stack: a spec of thousands of dots is mostly numbers.
-        children = node.values() if isinstance(node, dict) else node
-        stack.extend([(v, depth + 1) for v in children if type(v) in (dict, list)])
+        level = [v for node in level for v in (node.values() if type(node) is dict else node) if type(v) in _CONTAINERS]
+        depth += 1
     return False
 
 

@@ -24,7 +24,7 @@ import jsonschema
 from .diagnostics import Diagnostic, SpecError, did_you_mean, pointer, short
 from .limits import MAX_DEPTH, depth_exceeds, read_regular
 from .apparatus import LENGTH_PATTERN
-from .calls import _ANGLE, ANGLE_WORDS, _plural
+from .calls import _ANGLE, ANGLE_UNITS, ANGLE_WORDS, _plural
 from .macros import MACROS
 from .models import MODELS
 from .schema import ANGLE_PATTERN, DOT_NAME_PATTERN, NAME_PATTERN, TEXT_PATTERN, load_schema
@@ -141,16 +141,18 @@ def _walk(node: Any, path: tuple = ()) -> Iterator[tuple[tuple, Any]]:
 
 def check_finite(doc: Any, file: str | None) -> list[Diagnostic]:
     """NaN and infinities pass JSON Schema's range checks (NaN < 0 is false)."""
-    return _non_finite_numbers(doc, file) + _non_finite_angles(doc, file)
+    try:
+        # One pass of json's C encoder clears a big spec of both at once: no
+        # NaN or Infinity token, no run of digits that could overflow a float.
+        text = json.dumps(doc, default=str)
+    except (ValueError, TypeError, RecursionError):
+        text = None
+    numbers = [] if text is not None and "NaN" not in text and "Infinity" not in text else _non_finite_numbers(doc, file)
+    angles = [] if text is not None and not _may_overflow_an_angle(text) else _non_finite_angles(doc, file)
+    return numbers + angles
 
 
 def _non_finite_numbers(doc: Any, file: str | None) -> list[Diagnostic]:
-    try:
-        # json's C encoder refuses non-finite floats: a quick all-clear for big specs.
-        json.dumps(doc, allow_nan=False)
-        return []
-    except (ValueError, TypeError):
-        pass  # a NaN or infinity somewhere (or a TOML date): find each one
     found: list[tuple] = []
 
     def visit(node: Any, path: tuple) -> None:
@@ -177,12 +179,17 @@ def _non_finite_numbers(doc: Any, file: str | None) -> list[Diagnostic]:
 _OVERFLOW_CANDIDATE = re.compile(r"[eE][+-]?[0-9]{3}|[0-9]{300}")
 
 
+# A string value that ends in a unit, in json.dumps's text: a key ends in '":'.
+_ANGLE_STRING = re.compile(rf'(?:{"|".join(ANGLE_UNITS)})\s*"[,\]}}]')
+
+
+def _may_overflow_an_angle(text: str) -> bool:
+    # Most big specs have no angle strings at all, and then the overflow
+    # search (the slower part of the check on a spec of thousands of dots) is spared.
+    return _ANGLE_STRING.search(text) is not None and _OVERFLOW_CANDIDATE.search(text) is not None
+
+
 def _non_finite_angles(doc: Any, file: str | None) -> list[Diagnostic]:
-    try:
-        if not _OVERFLOW_CANDIDATE.search(json.dumps(doc, default=str)):
-            return []
-    except (ValueError, TypeError, RecursionError):
-        pass
     out = []
     for path, value in _walk(doc):
         if isinstance(value, str) and len(value) < 200 and value.rstrip()[-1:] in ("g", "e", "d", "i"):
