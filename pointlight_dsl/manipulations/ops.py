@@ -10,7 +10,6 @@ length).
 
 from __future__ import annotations
 
-import bisect
 import cmath
 import math
 from dataclasses import dataclass, replace
@@ -19,7 +18,7 @@ import numpy as np
 
 from .. import ir
 from ..diagnostics import Diagnostic, SpecError, pointer
-from .rng import choice, uniform
+from .rng import choice, uniform, uniforms
 
 Box = tuple[float, float, float, float]  # x0, y0, x1, y1
 
@@ -296,35 +295,32 @@ def lifetime(dots: Dots, ctx: Context, *, frames: int, dots_: int, seed: int, pl
     total = sum(lengths)
     if not total > 0:
         raise ctx.error(index, f"lifetime: the segments of {ctx.what} all have zero length")
-    cumulative = list(np.cumsum(lengths) / total)
+    cumulative = np.cumsum(lengths) / total
     n = ctx.frame_count
-    lives = []  # (first frame, slot, k, segment, u, window)
-    for j in range(dots_):
-        offset = (j * frames) // dots_
-        k = 0
-        start = offset - frames
-        while start < n:
-            first, end = max(0, start), min(n, start + frames)
-            if end > first:
-                draw = k * dots_ + j
-                s = _segment(cumulative, uniform(seed, place, 2 * draw))
-                lives.append((first, j, k, s, uniform(seed, place, 2 * draw + 1), (first, end)))
-            k += 1
-            start += frames
-    lives.sort(key=lambda life: (life[0], life[1]))  # in order of birth, then slot
-    made: list[ir.Dot | None] = [None] * len(lives)
+    # Every life of every slot at once: slot j, life k starts at o_j - frames + k·frames.
+    offsets = (np.arange(dots_) * frames) // dots_
+    counts = (n - offsets + 2 * frames - 1) // frames  # lives that start before frame n
+    slot = np.repeat(np.arange(dots_), counts)
+    k = np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
+    start = offsets[slot] - frames + k * frames
+    first, end = np.maximum(start, 0), np.minimum(start + frames, n)
+    shown = end > first  # the life before frame 0 of a slot with o_j = 0 is not
+    slot, k, first, end = slot[shown], k[shown], first[shown], end[shown]
+    order = np.lexsort((slot, first))  # in order of birth, then slot
+    slot, k, first, end = slot[order], k[order], first[order], end[order]
+    draw = k * dots_ + slot
+    # bisect_right: the first segment whose cumulative weight exceeds u (the last if rounding leaves u above them all).
+    segment = np.minimum(np.searchsorted(cumulative, uniforms(seed, place, 2 * draw), side="right"), len(ends) - 1)
+    u = uniforms(seed, place, 2 * draw + 1)
+    names = [f"{ctx.prefix}life{j + 1}-{kk}" for j, kk in zip(slot.tolist(), k.tolist())]
+    windows = list(zip(first.tolist(), end.tolist()))
+    made: list[ir.Dot | None] = [None] * len(names)
     for s, (a, b) in enumerate(ends):
-        mine = [i for i, life in enumerate(lives) if life[3] == s]
+        mine = np.flatnonzero(segment == s).tolist()
         if mine:
-            u = np.array([lives[i][4] for i in mine])
-            for i, dot in zip(mine, _blends(a, b, u, [f"{ctx.prefix}life{lives[i][1] + 1}-{lives[i][2]}" for i in mine], [lives[i][5] for i in mine])):
+            for i, dot in zip(mine, _blends(a, b, u[mine], [names[i] for i in mine], [windows[i] for i in mine])):
                 made[i] = dot
     return tuple(made)
-
-
-def _segment(cumulative: list[float], u: float) -> int:
-    """The first s with u < cumulative[s] (the last one if rounding leaves u above them all)."""
-    return min(bisect.bisect_right(cumulative, u), len(cumulative) - 1)
 
 
 def _phasors(comps: tuple[ir.Component, ...], freqs: list[float]) -> np.ndarray:
@@ -368,17 +364,16 @@ def _component(freq: float, amp: float, phase_cycles: float, _new=object.__new__
 def _blends(a: ir.Dot, b: ir.Dot, u: np.ndarray, names: list[str], windows: list[tuple[int, int]]) -> list[ir.Dot]:
     """The dots (1-u)·A + u·B, one per u: centre, components and drift blended alike."""
     xs, ys = _blend_axis(a.x, b.x, u), _blend_axis(a.y, b.y, u)
-    out = []
-    for k, uk in enumerate(u.tolist()):
-        w = 1.0 - uk
-        out.append(
-            ir.Dot(
-                names[k],
-                (w * a.center[0] + uk * b.center[0], w * a.center[1] + uk * b.center[1]),
-                xs[k],
-                ys[k],
-                (w * a.drift_per_cycle[0] + uk * b.drift_per_cycle[0] + 0.0, w * a.drift_per_cycle[1] + uk * b.drift_per_cycle[1] + 0.0),
-                (windows[k],),
-            )
-        )
-    return out
+    w = 1.0 - u
+    cx, cy = (w * a.center[0] + u * b.center[0]).tolist(), (w * a.center[1] + u * b.center[1]).tolist()
+    # + 0.0: a blend of zero drifts is 0.0, never -0.0.
+    dx = (w * a.drift_per_cycle[0] + u * b.drift_per_cycle[0] + 0.0).tolist()
+    dy = (w * a.drift_per_cycle[1] + u * b.drift_per_cycle[1] + 0.0).tolist()
+    return [_dot(*fields) for fields in zip(names, zip(cx, cy), xs, ys, zip(dx, dy), ((win,) for win in windows))]
+
+
+def _dot(name, center, x, y, drift_per_cycle, visible, _new=object.__new__, _cls=ir.Dot) -> ir.Dot:
+    """ir.Dot(...) without the frozen dataclass's six object.__setattr__ calls (as `_component`)."""
+    d = _new(_cls)
+    d.__dict__.update(name=name, center=center, x=x, y=y, drift_per_cycle=drift_per_cycle, visible=visible)
+    return d

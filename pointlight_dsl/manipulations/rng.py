@@ -35,6 +35,18 @@ def uniform(seed: int, place: str, index: int) -> float:
     return (int.from_bytes(h.digest()[:8], "big") >> 11) / 9007199254740992.0  # 2**53
 
 
+def uniforms(seed: int, place: str, indices: "np.ndarray") -> "np.ndarray":
+    """Draws ``indices`` of the manipulation at ``place`` at once: the same floats as `uniform`."""
+    import numpy as np
+
+    base, out = _prefix(int(seed), place), []
+    for index in indices.tolist():
+        h = base.copy()
+        h.update(b"%d" % index)
+        out.append(int.from_bytes(h.digest()[:8], "big") >> 11)
+    return np.array(out, dtype=np.float64) / 9007199254740992.0  # 2**53
+
+
 @lru_cache(maxsize=64)
 def _prefix(seed: int, place: str):
     """The hash fed with everything but the index (copied per draw: the same digest, less work)."""
