@@ -19,6 +19,7 @@ from pointlight_dsl.evaluate import positions
 from pointlight_dsl.output import Outputs
 from pointlight_dsl.raster import PixelMapping
 from pointlight_dsl.raster import render_all
+from process_helpers import processes_mentioning
 
 FFMPEG = imageio_ffmpeg.get_ffmpeg_exe()
 
@@ -332,17 +333,6 @@ def test_memory_does_not_grow_with_the_length_of_the_video(tmp_path):
     assert peak(30) < 1.2 * peak(3)  # 301 and 3001 frames
 
 
-def _processes_mentioning(text: str) -> list[int]:
-    found = []
-    for cmdline in Path("/proc").glob("[0-9]*/cmdline"):
-        try:
-            if text in cmdline.read_bytes().decode("utf-8", "replace"):
-                found.append(int(cmdline.parent.name))
-        except OSError:
-            pass
-    return found
-
-
 @pytest.mark.skipif(not Path("/proc/self/cmdline").exists(), reason="needs /proc")
 def test_ctrl_c_on_the_cli_stops_ffmpeg_and_leaves_nothing(tmp_path):
     import signal
@@ -361,7 +351,7 @@ def test_ctrl_c_on_the_cli_stops_ffmpeg_and_leaves_nothing(tmp_path):
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     deadline = time.monotonic() + 60
-    while not _processes_mentioning(str(tmp_path / ".long.mp4.")) and time.monotonic() < deadline:
+    while not processes_mentioning(str(tmp_path / ".long.mp4.")) and time.monotonic() < deadline:
         time.sleep(0.05)  # until ffmpeg is encoding into the temporary
     assert proc.poll() is None, proc.stderr.read()
     time.sleep(0.3)
@@ -370,4 +360,4 @@ def test_ctrl_c_on_the_cli_stops_ffmpeg_and_leaves_nothing(tmp_path):
     assert proc.returncode == 130, err
     assert "interrupted" in err
     assert list(tmp_path.iterdir()) == [spec]
-    assert _processes_mentioning(str(tmp_path)) == []
+    assert processes_mentioning(str(tmp_path)) == []

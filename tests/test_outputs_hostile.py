@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 
 from pointlight_dsl import build, cli
+from process_helpers import processes_mentioning
 
 REPO = Path(__file__).resolve().parent.parent
 SPEC = """\
@@ -225,20 +226,9 @@ def test_sigterm_on_compile_stops_ffmpeg_and_leaves_no_temporary(tmp_path):
     assert proc.returncode == 143, err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["long.toml"]
     deadline = time.monotonic() + 30
-    while _mentioning(str(tmp_path)) and time.monotonic() < deadline:
+    while processes_mentioning(str(tmp_path)) and time.monotonic() < deadline:
         time.sleep(0.1)
-    assert _mentioning(str(tmp_path)) == []  # no ffmpeg left writing
-
-
-def _mentioning(text: str) -> list[int]:
-    found = []
-    for cmdline in Path("/proc").glob("[0-9]*/cmdline"):
-        try:
-            if text in cmdline.read_bytes().decode("utf-8", "replace"):
-                found.append(int(cmdline.parent.name))
-        except OSError:
-            pass
-    return found
+    assert processes_mentioning(str(tmp_path)) == []  # no ffmpeg left writing
 
 
 def test_the_index_escapes_what_specs_say(tmp_path):

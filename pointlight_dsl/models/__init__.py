@@ -23,6 +23,24 @@ from ..ir import Component
 
 Axis = tuple[Component, ...]
 
+# The walker's 13 markers in marker order (design §7.1).  Here, so that the
+# registry lists them without importing the walker's kinematics, which use them.
+WALKER_MARKERS = (
+    "head",
+    "shoulder_l",
+    "shoulder_r",
+    "elbow_l",
+    "elbow_r",
+    "wrist_l",
+    "wrist_r",
+    "hip_l",
+    "hip_r",
+    "knee_l",
+    "knee_r",
+    "ankle_l",
+    "ankle_r",
+)
+
 
 @dataclass(frozen=True)
 class Dot3D:
@@ -195,21 +213,7 @@ MODELS: dict[str, Model] = {
             "drive forward kinematics of segments of fixed length; the pelvis rides on the stance leg. The marker "
             "trajectories are projected exactly onto harmonics of the gait cycle, as many per marker as keep every limb "
             "within 1% of its length. One display cycle is one gait cycle (two steps), the right heel striking at t = 0.",
-            (
-                "head",
-                "shoulder_l",
-                "shoulder_r",
-                "elbow_l",
-                "elbow_r",
-                "wrist_l",
-                "wrist_r",
-                "hip_l",
-                "hip_r",
-                "knee_l",
-                "knee_r",
-                "ankle_l",
-                "ankle_r",
-            ),
+            WALKER_MARKERS,
             "shoulder-elbow, elbow-wrist, hip-knee, knee-ankle on each side; head-shoulder, shoulder-shoulder, "
             "shoulder-hip, hip-hip along the trunk",
             "the mean position of the pelvis (midway between the hips); it walks towards +x, its right side towards the viewer",

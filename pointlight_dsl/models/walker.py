@@ -37,7 +37,7 @@ from functools import lru_cache
 import numpy as np
 
 from ..ir import Component
-from . import Dot3D, Figure3D, ModelError
+from . import WALKER_MARKERS, Dot3D, Figure3D, ModelError
 
 K = 512  # samples of one cycle for the projection
 CHECK_K = 2048  # a finer grid on which the limb lengths are checked
@@ -65,21 +65,7 @@ SWAY = 0.012  # of height each way, towards the stance leg
 SHOULDER_MEAN = -3.0  # deg: the arm hangs slightly behind the vertical on average
 ELBOW_MIN, ELBOW_GAIN = 18.0, 0.6  # deg of elbow flexion at full extension, and per deg of shoulder flexion
 
-MARKERS = (
-    "head",
-    "shoulder_l",
-    "shoulder_r",
-    "elbow_l",
-    "elbow_r",
-    "wrist_l",
-    "wrist_r",
-    "hip_l",
-    "hip_r",
-    "knee_l",
-    "knee_r",
-    "ankle_l",
-    "ankle_r",
-)
+MARKERS = WALKER_MARKERS
 LIMBS = tuple((f"{a}_{s}", f"{b}_{s}") for s in "lr" for a, b in (("shoulder", "elbow"), ("elbow", "wrist"), ("hip", "knee"), ("knee", "ankle")))
 TRUNK = (
     ("head", "shoulder_l"),
