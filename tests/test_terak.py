@@ -55,14 +55,15 @@ def dump_frames(path: Path) -> tuple[dict, np.ndarray]:
 
 
 def expected_frames(display: ir.Display, block_px: int = 3) -> np.ndarray:
-    """Each dot's block where design §6 maps its position, XORed together."""
+    """Each shown dot's block where design §6 maps its position, XORed together."""
     px = PixelMapping(320, 240, display.field).to_pixels(positions(display))
+    shown = ~np.isnan(px[..., 0])  # NaN where a dot is hidden: nothing drawn
     # The block_px square whose centre is nearest the mapped position.
-    origin = np.floor(px - block_px / 2 + 0.5)
+    origin = np.floor(np.where(shown[..., None], px, 0.0) - block_px / 2 + 0.5)
     origin = np.clip(origin, -1000, 1000).astype(int)
     out = np.zeros((len(px), 240, 320), dtype=bool)
     for i, frame in enumerate(origin):
-        for col, row in frame:
+        for col, row in frame[shown[i]]:
             out[i, max(row, 0) : max(row + block_px, 0), max(col, 0) : max(col + block_px, 0)] ^= True
     return out
 
