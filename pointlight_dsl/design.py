@@ -19,7 +19,8 @@ Each condition is the base document with its levels set and its display
 named by the ``name`` template; it compiles as any spec does.  Every problem
 is a diagnostic naming the design file and the place in it (``/factor/2/
 levels/1``); a level that makes the base invalid carries the spec's own
-error and its place inside the base.
+error and its place inside the base.  The pointers are resolved and set by
+``design_paths``.
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from .design_paths import resolve, set_at, unescape
 from .diagnostics import Diagnostic, SpecError, did_you_mean, pointer
 from .parser import Source, parse_document, read_source
 
@@ -270,7 +272,7 @@ def _factors(doc: dict, base: dict, file: str) -> tuple[Factor, ...]:
             which = f"backend '{name}' has a column" if name not in FIXED_COLUMNS else f"{', '.join(FIXED_COLUMNS)} are columns"
             err(f"factor name '{name}' is taken: in the conditions files {which} already", "name", hint="choose another name")
         seen.setdefault(name, k)
-        keys, problem = _resolve(base, f["path"])
+        keys, problem = resolve(base, f["path"])
         if keys == ("display", "name"):
             problem = ("the display's name is the condition's name: set it with the design's name template", None)
         if problem:
@@ -321,61 +323,6 @@ def _default_label(value: Any, j: int) -> str:
     if isinstance(value, str):
         return value
     return str(j + 1)  # a list or a table: its number
-
-
-def _unescape(part: str) -> str:
-    return part.replace("~1", "/").replace("~0", "~")
-
-
-def _resolve(doc: Any, path: str) -> tuple[tuple | None, tuple[str, str | None] | None]:
-    """The pointer's keys in ``doc``, or (None, (message, hint)).
-
-    Every part but the last must exist; the last may name a key a table does
-    not have yet (to set an optional key), but not a list index past the end.
-    """
-    if not path.startswith("/") or path == "/":
-        return None, ("a path points inside the base document, like /display/cycles", None)
-    parts = [_unescape(p) for p in path[1:].split("/")]
-    node, keys = doc, []
-    for depth, part in enumerate(parts):
-        last = depth == len(parts) - 1
-        where = "/" + "/".join(p.replace("~", "~0").replace("/", "~1") for p in parts[:depth]) or "/"
-        if isinstance(node, dict):
-            if part not in node and not last:
-                return None, (f"the base has no '{part}' {'at its top' if where == '/' else 'in ' + where}", _hint(part, node))
-            keys.append(part)
-            node = node.get(part)
-        elif isinstance(node, list):
-            if not re.fullmatch(r"0|[1-9][0-9]*", part):
-                return None, (f"{where} is a list in the base: '{part}' is not an index", None)
-            if int(part) >= len(node):
-                return None, (f"{where} has {len(node)} item{'s' * (len(node) != 1)} in the base: no index {part}", None)
-            keys.append(int(part))
-            node = node[int(part)]
-        else:
-            return None, (f"{where} is {_what(node)} in the base: nothing inside it to set", None)
-    return tuple(keys), None
-
-
-def _hint(part: str, node: dict) -> str | None:
-    return did_you_mean(part, node) if node else None
-
-
-def _what(value: Any) -> str:
-    if isinstance(value, str):
-        return f"the string {value!r}"
-    if isinstance(value, bool):
-        return str(value).lower()
-    if isinstance(value, (int, float)):
-        return f"the number {value!r}"
-    return "null"
-
-
-def _set(doc: Any, keys: tuple, value: Any) -> None:
-    node = doc
-    for key in keys[:-1]:
-        node = node[key]
-    node[keys[-1]] = copy.deepcopy(value)
 
 
 def _check_template(template: str, factors: tuple[Factor, ...], file: str) -> None:
@@ -474,7 +421,7 @@ def _conditions(doc, base, factors, combos, template, stem, file) -> tuple[Condi
         names[name] = i
         cond_doc = copy.deepcopy(base)
         for f, j in zip(factors, combo):
-            _set(cond_doc, f.keys, f.levels[j])
+            set_at(cond_doc, f.keys, f.levels[j])
         if apparatus is not None:
             cond_doc["apparatus"] = copy.deepcopy(apparatus)
         if isinstance(cond_doc.get("display"), dict):
@@ -531,7 +478,7 @@ def check_conditions(design: Design, max_samples: int | None = None) -> list:
 
 def responsible(design: Design, condition: Condition, inner: str | None) -> str:
     """The design's place to blame for an error at ``inner`` in the base."""
-    inner_keys = tuple(_unescape(p) for p in inner[1:].split("/")) if inner else None
+    inner_keys = tuple(unescape(p) for p in inner[1:].split("/")) if inner else None
     for k, (f, j) in enumerate(zip(design.factors, condition.levels)):
         fk = tuple(str(x) for x in f.keys)
         if inner_keys is not None and (inner_keys[: len(fk)] == fk or fk[: len(inner_keys)] == inner_keys):
