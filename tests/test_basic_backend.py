@@ -13,7 +13,7 @@ import pytest
 
 from pointlight_dsl import backends, ir
 from pointlight_dsl._version import __version__
-from pointlight_dsl.backends import basic
+from pointlight_dsl.backends import basic, basic_numbers
 from pointlight_dsl.backends import Job
 from pointlight_dsl.compiler import load_with_source
 from pointlight_dsl.diagnostics import SpecError
@@ -130,10 +130,10 @@ def test_single_number_is_the_exact_float32():
     import numpy as np
 
     for x in [0.1, 30.3, 1e-5, 2 / 3, 160.0, -7.25, 123456789.0]:
-        s = basic.single_number(x)
+        s = basic_numbers.single_number(x)
         assert float(s) == float(np.float32(x))
-    assert basic.single_number(160.0) == "160"
-    assert basic.deck_number(1e-5) == "1E-05" and basic.deck_number(-0.0) == "0"
+    assert basic_numbers.single_number(160.0) == "160"
+    assert basic_numbers.deck_number(1e-5) == "1E-05" and basic_numbers.deck_number(-0.0) == "0"
 
 
 def test_beyond_single_precision_is_refused_for_gwbasic_not_bwbasic(tmp_path):

@@ -24,19 +24,19 @@ IR's phase in cycles, so H = 0.5 is 90 degrees.
 The programs fix their own arithmetic, so ``--fidelity`` changes nothing here:
 ``appendix`` and ``gwbasic`` are the appendix fidelity by construction, and
 ``bwbasic`` is float64 with pi = 3.1416 (it warns if asked for ``appendix``).
+Their numbers are written by ``basic_numbers``, so that each interpreter
+reads back exactly the value meant.
 """
 
 from __future__ import annotations
 
-import math
 import re
-
-import numpy as np
 
 from .._version import __version__
 from ..diagnostics import Diagnostic, SpecError
 from ..evaluate import frame_total
 from ..ir import Display, Dot
+from .basic_numbers import check_single, deck_number, double_number, single_number
 
 DIALECTS = ("appendix", "gwbasic", "bwbasic")
 DECK_SUFFIX = ".deck"
@@ -47,8 +47,6 @@ _MAX_LINE = 65529
 # bwbasic's: a line numbered 32767 or more fails with "Failed to link line
 # number" (Debian's 2.20pl2, measured).
 _BW_MAX_LINE = 32766
-# Largest magnitude Microsoft Binary Format single precision holds.
-_MBF_MAX = 1.7014118e38
 # What a gwbasic program may need (see _check_memory).
 _GW_MEMORY = 66_000
 # SCREEN 9: 640 x 350 pixels on a 4:3 screen (pixels taller than wide).
@@ -166,7 +164,7 @@ def _render_appendix(job, spec_path: str) -> None:
                         hint="use --dialect gwbasic or --dialect bwbasic, which size DIM to fit",
                     )
                 )
-    _check_single(display, spec_path)
+    check_single(display, spec_path)
     outputs = job.outputs
     stem = outputs.primary.stem if outputs.primary is not None else display.name
     with outputs.open() as f:
@@ -224,14 +222,6 @@ def deck_text(display: Display, dot: Dot) -> str:
     return "".join(line + "\r\n" for line in lines)
 
 
-def deck_number(x: float) -> str:
-    """A number as a deck answer: whole numbers bare, others in shortest round-trip form."""
-    x = float(x)
-    if x == int(x) and abs(x) < 2**53:
-        return str(int(x))
-    return repr(x).upper()
-
-
 # --------------------------------------------------------------------------
 # gwbasic and bwbasic: self-contained programs
 
@@ -242,7 +232,7 @@ def program(display: Display, dialect: str, spec_path: str = "-", plot: bool = F
         raise ValueError(f"no self-contained program for dialect {dialect!r}")
     gw = dialect == "gwbasic"
     if gw:
-        _check_single(display, spec_path)
+        check_single(display, spec_path)
     num = single_number if gw else double_number
     p = _Program(_MAX_LINE if gw else _BW_MAX_LINE, dialect)
     for text in _header(display, spec_path, dialect):
@@ -422,41 +412,6 @@ def _check_memory(text: str, dots: int, components: int, per_dot_arrays: int, sp
                 hint="use --dialect bwbasic, which has no such limit",
             )
         )
-
-
-def single_number(x: float) -> str:
-    """A literal that PC-BASIC reads as exactly float32(x).
-
-    PC-BASIC's own decimal-to-single conversion is off by one unit in the
-    last place for some 7-digit literals; a literal with more digits is read
-    as a double first, and the exact value of the float32 (which a double
-    holds) then converts without rounding.  So write that value in full.
-    """
-    f = float(np.float32(x))
-    if f == int(f) and abs(f) < 2**24:
-        return str(int(f))
-    return repr(f).upper()
-
-
-def double_number(x: float) -> str:
-    """A literal that bwbasic (float64, strtod) reads as exactly x."""
-    return deck_number(x)
-
-
-def _check_single(display: Display, spec_path: str) -> None:
-    values = [display.samples_per_cycle, display.cycles]
-    for dot in display.dots:
-        values += list(dot.center)
-        values += [v for comps in dot.axes for c in comps for v in (c.freq, c.amp, 2 * c.phase_cycles)]
-    for v in values:
-        if not math.isfinite(v) or abs(v) > _MBF_MAX:
-            raise SpecError(
-                Diagnostic(
-                    f"{v!r} is beyond BASIC's single precision (magnitude at most {_MBF_MAX:.7g})",
-                    file=spec_path,
-                    hint="use --dialect bwbasic, whose numbers are float64",
-                )
-            )
 
 
 def _screen9_mapping(field: tuple[float, float]) -> tuple[str, str, str, str]:
