@@ -10,13 +10,13 @@ input gives the same bytes, so a lab can diff it.
 
 Speeds are computed from the compiled positions, frame to frame, at the
 display's frame rate; a hidden dot (visibility windows) does not count.
+The references come from ``methods_citations``; the Markdown and LaTeX are
+written by ``methods_format``.
 """
 
 from __future__ import annotations
 
-import importlib
 import math
-import re
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -28,45 +28,9 @@ from ._version import __version__
 from .apparatus import Apparatus, from_document, visual_angle_deg
 from .diagnostics import Diagnostic, SpecError
 from .macros import SHUM_1981
+from .methods_citations import citation_of, references, registry, short_cite
 
 FORMATS = ("md", "latex")
-
-# Where the registries are; each may not exist yet in this version (figures
-# and manipulations come as they land): a missing one contributes nothing.
-REGISTRIES = {
-    "macro": ("pointlight_dsl.macros", "MACROS"),
-    "model": ("pointlight_dsl.models", "MODELS"),
-    "manipulation": ("pointlight_dsl.manipulations", "MANIPULATIONS"),
-}
-
-
-def registry(kind: str) -> dict[str, Any]:
-    module, attr = REGISTRIES[kind]
-    try:
-        return dict(getattr(importlib.import_module(module), attr))
-    except (ImportError, AttributeError):
-        return {}
-
-
-def citation_of(kind: str, name: str) -> str | None:
-    entry = registry(kind).get(name)
-    return getattr(entry, "citation", None) if entry is not None else None
-
-
-def short_cite(citation: str) -> str:
-    """'Proffitt, D. R., & Cutting, J. E. (1979). ...' -> 'Proffitt & Cutting, 1979'."""
-    m = re.match(r"^(.*?)\s*\((\d{4}[a-z]?)\)", citation)
-    if not m:
-        return citation.split(".")[0]
-    authors, year = m.group(1), m.group(2)
-    names = re.findall(r"([A-Z][A-Za-z'’\-]+(?: [a-z]+ [A-Z][A-Za-z'’\-]+)?),(?= (?:[A-Z]\.\s?)+)", authors) or [authors.split(",")[0]]
-    if len(names) == 1:
-        who = names[0]
-    elif len(names) == 2:
-        who = f"{names[0]} & {names[1]}"
-    else:
-        who = f"{names[0]} et al."
-    return f"{who}, {year}"
 
 
 # --------------------------------------------------------------------------
@@ -131,37 +95,6 @@ def uses(doc: dict[str, Any]) -> list[Use]:
     display = doc.get("display", {})
     if isinstance(display, dict):
         out += [Use("manipulation", n, t, "display") for n, t in _call_texts(display.get("manipulations", []), "op")]
-    return out
-
-
-def references(used: list[Use], extra: list[str] = ()) -> list[str]:
-    """Every citation of what was used (and ``extra``), once each, alphabetically."""
-    found = set(extra)
-    for u in used:
-        c = u.text if u.kind == "display" else citation_of(u.kind, u.name)
-        if c:
-            found.update(split_citations(c))
-    return sorted(found, key=lambda c: (c.casefold(), c))
-
-
-# Where a citation starts: "Surname, I. J., & Other, K. (1979)".
-_AUTHOR = r"[A-Z][A-Za-z'’\-]+, (?:[A-Z]\.\s?)+"
-_CITATION_START = re.compile(rf"{_AUTHOR}(?:,? (?:& )?{_AUTHOR})*\s*\(\d{{4}}[a-z]?\)")
-
-
-def split_citations(text: str) -> list[str]:
-    """A reference text that holds several citations ("A (1973). ... After B
-    (1950). ...") as its citations, the words between them dropped, so that
-    each is listed once however many texts cite it."""
-    starts = [m.start() for m in _CITATION_START.finditer(text)]
-    if len(starts) <= 1:
-        return [text.strip()]
-    out = []
-    for a, b in zip(starts, starts[1:] + [len(text)]):
-        piece = text[a:b].strip()
-        # Drop a connecting phrase before the next citation ("After", "The manipulation after").
-        piece = re.sub(r"\s*(?:[A-Z][a-z]+(?: [a-z]+)*)\s*$", "", piece) if b != len(text) else piece
-        out.append(piece.strip())
     return out
 
 

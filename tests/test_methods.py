@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from pointlight_dsl import macros, methods
+from pointlight_dsl import macros, methods, methods_citations
 
 GOLDEN = Path(__file__).parent / "golden" / "methods"
 REGEN = bool(os.environ.get("PLDC_REGEN_GOLDEN"))
@@ -59,9 +59,9 @@ def test_methods_of_a_folder_covers_every_spec(pldc):
 
 
 def test_short_citations():
-    assert methods.short_cite(macros.SHUM_1981) == "Shum, 1981"
-    assert methods.short_cite("Proffitt, D. R., & Cutting, J. E. (1979). Perceiving.") == "Proffitt & Cutting, 1979"
-    assert methods.short_cite("Cutting, J. E., Moore, C., & Morrison, R. (1988). Masking.") == "Cutting et al., 1988"
+    assert methods_citations.short_cite(macros.SHUM_1981) == "Shum, 1981"
+    assert methods_citations.short_cite("Proffitt, D. R., & Cutting, J. E. (1979). Perceiving.") == "Proffitt & Cutting, 1979"
+    assert methods_citations.short_cite("Cutting, J. E., Moore, C., & Morrison, R. (1988). Masking.") == "Cutting et al., 1988"
 
 
 def _balanced(tex: str) -> None:
@@ -108,7 +108,7 @@ def test_a_reference_of_several_citations_is_split_and_each_listed_once():
         "Johansson, G. (1973). Visual perception of biological motion and a model for its analysis. Perception & Psychophysics, 14(2), 201-211. "
         "After Johansson, G. (1950). Configurations in event perception. Uppsala: Almqvist & Wiksell."
     )
-    assert methods.split_citations(text) == [macros.JOHANSSON_1973, "Johansson, G. (1950). Configurations in event perception. Uppsala: Almqvist & Wiksell."]
+    assert methods_citations.split_citations(text) == [macros.JOHANSSON_1973, "Johansson, G. (1950). Configurations in event perception. Uppsala: Almqvist & Wiksell."]
     used = [methods.Use("display", "a", text, "display"), methods.Use("macro", "line", "line(amp=1)", "dot a")]
-    refs = methods.references(used)
+    refs = methods_citations.references(used)
     assert refs.count(macros.JOHANSSON_1973) == 1 and len(refs) == 2
