@@ -15,8 +15,7 @@ import importlib
 import re
 from typing import Any
 
-# Where the registries are; each may not exist yet in this version (figures
-# and manipulations come as they land): a missing one contributes nothing.
+# Where the registries are: imported when first asked, as the backends are.
 REGISTRIES = {
     "macro": ("pointlight_dsl.macros", "MACROS"),
     "model": ("pointlight_dsl.models", "MODELS"),
@@ -26,10 +25,7 @@ REGISTRIES = {
 
 def registry(kind: str) -> dict[str, Any]:
     module, attr = REGISTRIES[kind]
-    try:
-        return dict(getattr(importlib.import_module(module), attr))
-    except (ImportError, AttributeError):
-        return {}
+    return dict(getattr(importlib.import_module(module), attr))
 
 
 def citation_of(kind: str, name: str) -> str | None:
