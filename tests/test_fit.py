@@ -148,16 +148,28 @@ def _plain(display: ir.Display) -> bool:
     return all(d.visible is None for d in display.dots)
 
 
-@pytest.mark.parametrize("spec", library_specs(), ids=lambda p: str(p.relative_to(LIBRARY)))
+def _windowed_library_specs():
+    return [spec for spec in library_specs() if not _plain(compile_file(spec).display)]
+
+
+@pytest.mark.parametrize("spec", [s for s in library_specs() if s not in _windowed_library_specs()], ids=lambda p: str(p.relative_to(LIBRARY)))
 def test_library_round_trip(pldc, tmp_path, spec):
     original = compile_file(spec).display
-    if not _plain(original):
-        pytest.skip("dots with visibility windows: the CSV leaves them out where hidden")
     period, top = _fundamental(original)
     assert period <= original.frame_count - 1  # the CSV holds a whole cycle at least
     original, fitted, _ = _round_trip(pldc, tmp_path, spec, "--period", repr(period), "--harmonics", str(max(top, 1)))
     assert_same_components(original, fitted, 1e-6)
     assert fitted.frame_count == original.frame_count
+
+
+@pytest.mark.parametrize("spec", _windowed_library_specs(), ids=lambda p: str(p.relative_to(LIBRARY)))
+def test_short_lives_are_refused_not_fitted(pldc, tmp_path, spec):
+    # A limited-lifetime dot is seen for a few frames: no cycle to fit, and fit says so.
+    csv = _csv_of(pldc, spec, tmp_path)
+    r = pldc("fit", csv, "-o", tmp_path / "fitted.toml", "-q")
+    assert r.code == 2, r.err
+    assert "too few to fit" in r.err and "--markers" in r.err and "Traceback" not in r.err
+    assert sorted(p.name for p in tmp_path.iterdir()) == [csv.name]  # nothing written
 
 
 def _searchable():
