@@ -240,6 +240,28 @@ def test_interrupt_kills_ffmpeg_and_leaves_nothing(tmp_path, monkeypatch):
     assert _children() == []
 
 
+@pytest.mark.skipif(not Path("/proc/self/task").exists(), reason="needs /proc")
+@pytest.mark.parametrize("where", ["log", "popen", "pipe"])
+def test_interrupt_while_ffmpeg_starts_leaves_nothing(tmp_path, monkeypatch, where):
+    # Ctrl-C or SIGTERM can land on any line of Encoder._start: before its
+    # log exists, as ffmpeg is started, or just after.  Each is an interrupt
+    # like any other (never an AttributeError), with nothing left behind.
+    def interrupt(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    if where == "log":
+        monkeypatch.setattr(mp4.tempfile, "TemporaryFile", interrupt)
+    elif where == "popen":
+        monkeypatch.setattr(mp4.subprocess, "Popen", interrupt)
+    else:
+        monkeypatch.setattr(mp4, "_grow_pipe", interrupt)
+    out = tmp_path / "stim.mp4"
+    with pytest.raises(KeyboardInterrupt):
+        encode(display(cycles=1, samples=10), out)
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+    assert _children() == []
+
+
 @pytest.mark.parametrize(
     "options, words",
     [

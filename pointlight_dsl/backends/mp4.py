@@ -156,7 +156,9 @@ class Encoder:
         self._path = path
         # In messages, the temporary file goes by the name the user gave.
         self._names = (str(path), shown_as or str(path))
+        # Set before anything can fail: a signal may stop _start at any line.
         self._proc = None
+        self._log = None
 
     def _start(self) -> None:
         self._log = tempfile.TemporaryFile()
@@ -201,17 +203,16 @@ class Encoder:
 
     def kill(self) -> None:
         """Stop ffmpeg now and release everything (the output is unfinished)."""
-        if self._proc is None:
+        if self._proc is not None:
+            if self._proc.poll() is None:
+                self._proc.kill()
+            self._proc.wait()
+            try:
+                self._proc.stdin.close()
+            except OSError:
+                pass
+        if self._log is not None:
             self._log.close()
-            return
-        if self._proc.poll() is None:
-            self._proc.kill()
-        self._proc.wait()
-        try:
-            self._proc.stdin.close()
-        except OSError:
-            pass
-        self._log.close()
 
     def _raise_failure(self) -> None:
         if self._proc.poll() is None:
