@@ -8,13 +8,12 @@ Regenerate the expected files with PLDC_REGEN_GOLDEN=1 and read the diff.
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import pytest
+from refusal_helpers import assert_refused_as_recorded
 
 BAD = Path(__file__).parent / "bad" / "designs"
-REGEN = bool(os.environ.get("PLDC_REGEN_GOLDEN"))
 CASES = sorted(p.name for p in BAD.glob("*.toml"))
 
 
@@ -27,15 +26,7 @@ def test_bad_design(pldc, tmp_path, monkeypatch, name):
     monkeypatch.chdir(BAD)
     out = tmp_path / "out"
     r = pldc("design", name, "--out", out)
-    expected = BAD / f"{name}.expected"
-    if REGEN:
-        expected.write_text(r.err)
-    assert r.code == 2
-    assert "Traceback" not in r.err
-    assert not out.exists() and not list(tmp_path.iterdir())
-    lines = r.err.splitlines()
-    assert lines and all(line.startswith(f"{name}:") for line in lines), r.err
-    assert r.err == expected.read_text()
+    assert_refused_as_recorded(r, name, BAD / f"{name}.expected", tmp_path, out)
 
 
 def test_check_reports_each_bad_design(pldc):

@@ -69,6 +69,18 @@ def trial_started(index: int) -> dict:
     }
 
 
+def answered(index_html: Path, keys: str, data: str) -> list:
+    """Open the experiment, press ``keys`` one per trial, and return the data (``data``, a JS expression)
+    once the experiment has finished; no request leaves the page and nothing throws."""
+    steps = [{"goto": index_html.as_uri()}]
+    for i, key in enumerate(keys):
+        steps += [trial_started(i), {"press": key}]
+    steps += [{"waitFor": "document.getElementById('pointlight-data') !== null", "timeoutMs": 120000}, {"eval": data}]
+    result = webdriver.run(steps)
+    assert result["requests"] == [] and result["errors"] == []
+    return result["results"][-1]
+
+
 TIMELINE_PAGE = """<!DOCTYPE html>
 <html><head><meta charset="utf-8">
 <script src="{jspsych}/dist/index.browser.js"></script>
@@ -131,14 +143,7 @@ def test_a_two_trial_timeline_runs_in_jspsych_8(tmp_path):
 
 def test_the_example_experiment_runs(tmp_path):
     out = write_plugin(tmp_path)
-    steps = [{"goto": (out / "index.html").as_uri()}]
-    for i, key in enumerate("fjf"):
-        steps += [trial_started(i), {"press": key}]
-    steps += [{"waitFor": "document.getElementById('pointlight-data') !== null", "timeoutMs": 120000},
-              {"eval": "JSON.parse(document.getElementById('pointlight-data').textContent)"}]
-    result = webdriver.run(steps)
-    assert result["requests"] == [] and result["errors"] == []
-    rows = result["results"][-1]
+    rows = answered(out / "index.html", "fjf", "JSON.parse(document.getElementById('pointlight-data').textContent)")
     assert [r["response"] for r in rows] == ["f", "j", "f"]
     assert [r["stimulus"] for r in rows] == ["circle", "three-dots", "rim-and-hub"]
 
@@ -158,14 +163,7 @@ def test_a_designs_conditions_become_the_timeline(tmp_path):
     argv = ["jspsych", "--out", str(out), "--conditions", str(conditions), "--jspsych", os.path.relpath(JSPSYCH, out), *TWO_SPECS]
     assert main(argv) == 0
     assert sorted(p.name for p in out.iterdir()) == ["conditions.js", "index.html", "plugin-pointlight.js", "stimuli.js"]
-    steps = [{"goto": (out / "index.html").as_uri()}]
-    for i, key in enumerate("fjf"):
-        steps += [trial_started(i), {"press": key}]
-    steps += [{"waitFor": "document.getElementById('pointlight-data') !== null", "timeoutMs": 120000},
-              {"eval": "jsPsych.data.get().values()"}]
-    result = webdriver.run(steps)
-    assert result["requests"] == [] and result["errors"] == []
-    rows = result["results"][-1]
+    rows = answered(out / "index.html", "fjf", "jsPsych.data.get().values()")
     assert [r["stimulus"] for r in rows] == [c["name"] for c in CONDITIONS]
     assert [(r["condition"], r["speed"], r["response"]) for r in rows] == [(1, "slow", "f"), (2, "fast", "j"), (3, "fast", "f")]
 
@@ -260,14 +258,7 @@ def test_a_design_file_gives_the_stimuli_and_the_timeline(tmp_path):
     assert main(["jspsych", "--out", str(out), "--jspsych", os.path.relpath(JSPSYCH, out), str(design)]) == 0
     stimuli = json.loads((out / "stimuli.js").read_text().split("=", 1)[1].strip().rstrip(";"))
     assert [(s["display"]["name"], s["display"]["samples_per_cycle"]) for s in stimuli] == [("circle-fast", 30), ("circle-slow", 90)]
-    steps = [{"goto": (out / "index.html").as_uri()}]
-    for i, key in enumerate("jf"):
-        steps += [trial_started(i), {"press": key}]
-    steps += [{"waitFor": "document.getElementById('pointlight-data') !== null", "timeoutMs": 120000},
-              {"eval": "jsPsych.data.get().values()"}]
-    result = webdriver.run(steps)
-    assert result["requests"] == [] and result["errors"] == []
-    rows = result["results"][-1]
+    rows = answered(out / "index.html", "jf", "jsPsych.data.get().values()")
     assert [(r["condition"], r["name"], r["speed"], r["design"], r["response"]) for r in rows] == [
         (1, "circle-fast", "fast", "speeds", "j"), (2, "circle-slow", "slow", "speeds", "f")]
     assert [r["stimulus_sha256"] for r in rows] == [web.ir_sha256(ir.from_json(s)) for s in stimuli]
