@@ -28,23 +28,27 @@ def place_of(owner: str | None, index: int) -> str:
     return f"display:{index}" if owner is None else f"figure/{owner}:{index}"
 
 
+_2_53 = 9007199254740992.0
+
+
 def uniform(seed: int, place: str, index: int) -> float:
     """Draw ``index`` of the manipulation at ``place``: a float in [0, 1)."""
-    h = _prefix(int(seed), place).copy()
-    h.update(str(int(index)).encode("ascii"))
-    return (int.from_bytes(h.digest()[:8], "big") >> 11) / 9007199254740992.0  # 2**53
+    return _bits(_prefix(int(seed), place), int(index)) / _2_53
 
 
 def uniforms(seed: int, place: str, indices: "np.ndarray") -> "np.ndarray":
     """Draws ``indices`` of the manipulation at ``place`` at once: the same floats as `uniform`."""
     import numpy as np
 
-    base, out = _prefix(int(seed), place), []
-    for index in indices.tolist():
-        h = base.copy()
-        h.update(b"%d" % index)
-        out.append(int.from_bytes(h.digest()[:8], "big") >> 11)
-    return np.array(out, dtype=np.float64) / 9007199254740992.0  # 2**53
+    base = _prefix(int(seed), place)
+    return np.array([_bits(base, index) for index in indices.tolist()], dtype=np.float64) / _2_53
+
+
+def _bits(base, index: int) -> int:
+    """The top 53 bits of the first 8 bytes of SHA-256(prefix + index in decimal)."""
+    h = base.copy()
+    h.update(b"%d" % index)
+    return int.from_bytes(h.digest()[:8], "big") >> 11
 
 
 @lru_cache(maxsize=64)
