@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import BinaryIO, Iterator
 
 from .diagnostics import Diagnostic, SpecError
+from .signals import held_back
 
 
 class Outputs:
@@ -72,11 +73,14 @@ class Outputs:
             folder = None if target in self._special else target.parent
             if folder is not None:
                 folder.mkdir(parents=True, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp" + target.suffix, dir=folder)
+            # Made and recorded in one step: a signal between the two would leave
+            # a temporary that discard() does not know of.
+            with held_back():
+                fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp" + target.suffix, dir=folder)
+                self._pending.append((Path(tmp), target))
         except OSError as e:
             raise SpecError(Diagnostic(f"cannot write here: {e.strerror or e}", file=str(target))) from None
         os.close(fd)
-        self._pending.append((Path(tmp), target))
         return Path(tmp)
 
     @contextmanager

@@ -243,3 +243,27 @@ def test_the_index_escapes_what_specs_say(tmp_path):
     index = (out / build.INDEX_NAME).read_text()
     assert "<script>" not in index and "&lt;script&gt;" in index
     assert "[x](javascript" not in index and "\\[x\\]" in index
+
+
+def test_a_signal_as_a_temporary_is_made_leaves_it_known_to_discard(tmp_path, monkeypatch):
+    # A SIGTERM (a build worker whose parent died) or Ctrl-C that lands just
+    # after the temporary file exists must find it recorded, so that discard()
+    # removes it: the signal is held back until then.
+    import signal
+    import tempfile
+
+    from pointlight_dsl.output import Outputs
+
+    real_mkstemp = tempfile.mkstemp
+
+    def mkstemp_then_ctrl_c(*args, **kwargs):
+        made = real_mkstemp(*args, **kwargs)
+        signal.raise_signal(signal.SIGINT)  # Python's default handler: KeyboardInterrupt
+        return made
+
+    monkeypatch.setattr(tempfile, "mkstemp", mkstemp_then_ctrl_c)
+    outputs = Outputs(tmp_path / "out.csv")
+    with pytest.raises(KeyboardInterrupt):
+        outputs.temp_path()
+    outputs.discard()
+    assert list(tmp_path.iterdir()) == []

@@ -20,10 +20,8 @@ import argparse
 import math
 import os
 import re
-import signal
 import subprocess
 import tempfile
-import threading
 from dataclasses import dataclass, field
 from fractions import Fraction
 from pathlib import Path
@@ -34,6 +32,7 @@ import numpy as np
 from ..diagnostics import Diagnostic, SpecError, did_you_mean
 from ..evaluate import frame_total, iter_visible
 from ..raster import MAX_RADIUS_PX, DiscRenderer, PixelMapping
+from ..signals import held_back
 
 DEFAULT_SIZE = "640x480"
 DEFAULT_RADIUS_PX = 3.0
@@ -167,8 +166,7 @@ class Encoder:
         # would write the file again after we removed it.  Held back until
         # ffmpeg is ours to stop, they arrive just after.  (ffmpeg inherits
         # the mask; it needs neither signal: we stop it with SIGKILL.)
-        blocked = _block_signals()
-        try:
+        with held_back():
             self._proc = subprocess.Popen(
                 self.settings.command(self._path),
                 stdin=subprocess.PIPE,
@@ -180,8 +178,6 @@ class Encoder:
             )
             self._fd = self._proc.stdin.fileno()
             _grow_pipe(self._fd)
-        finally:
-            _unblock_signals(blocked)
 
     def write(self, block: np.ndarray) -> None:
         """Send a C-contiguous block of frames."""
@@ -245,21 +241,6 @@ class Encoder:
                 self.close()
         finally:
             self.kill()
-
-
-_STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM}
-
-
-def _block_signals():
-    """Hold back Ctrl-C and SIGTERM (main thread only: handlers run there)."""
-    if threading.current_thread() is not threading.main_thread():
-        return None
-    return signal.pthread_sigmask(signal.SIG_BLOCK, _STOP_SIGNALS)
-
-
-def _unblock_signals(previous) -> None:
-    if previous is not None:
-        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
 
 
 def _grow_pipe(fd: int) -> None:
