@@ -263,7 +263,12 @@ def test_a_signal_as_a_temporary_is_made_leaves_it_known_to_discard(tmp_path, mo
 
     monkeypatch.setattr(tempfile, "mkstemp", mkstemp_then_ctrl_c)
     outputs = Outputs(tmp_path / "out.csv")
-    with pytest.raises(KeyboardInterrupt):
-        outputs.temp_path()
+    # Python's own handler, whatever the test runner inherited (a background job ignores SIGINT).
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            outputs.temp_path()
+    finally:
+        signal.signal(signal.SIGINT, previous)
     outputs.discard()
     assert list(tmp_path.iterdir()) == []
