@@ -24,7 +24,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from pointlight_dsl import build, design, design_cli  # noqa: E402
+from pointlight_dsl import build
+from pointlight_dsl.design import model as design, cli as design_cli  # noqa: E402
 
 WHEEL_BASE = """pointlight = 1
 [display]
@@ -98,7 +99,7 @@ WALKER_PHASE_DESIGN = WALKER_DESIGN.replace('name = "seed"\npath = "/figure/0/ma
 
 def compiles(text: str) -> bool:
     try:
-        from pointlight_dsl import compiler
+        from pointlight_dsl.compiler import document as compiler
 
         compiler.compile_document(__import__("tomllib").loads(text))
         return True

@@ -25,7 +25,7 @@ import time
 from pathlib import Path
 
 from pointlight_dsl import cli
-from pointlight_dsl.compiler import compile_document
+from pointlight_dsl.compiler.document import compile_document
 from pointlight_dsl.models import walker
 
 FRAMES, LIFE, LANES = 6000, 8, 8

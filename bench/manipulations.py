@@ -25,7 +25,7 @@ import time
 from pathlib import Path
 
 from pointlight_dsl import cli
-from pointlight_dsl.compiler import compile_file
+from pointlight_dsl.compiler.document import compile_file
 
 CYCLES, V = 100, 60
 HEADER = f"""pointlight = 1

@@ -35,7 +35,7 @@ import numpy as np
 
 from pointlight_dsl import cli
 from pointlight_dsl.backends import Job, default_options, mp4
-from pointlight_dsl.compiler import load
+from pointlight_dsl.compiler.document import load
 from pointlight_dsl.evaluate import positions
 from pointlight_dsl.output import Outputs
 

@@ -92,7 +92,7 @@ def main() -> int:
     prepare_s = time.perf_counter() - t
     stim_blink = DotStim(win, blinking)
     assert stim_blink.stim.nElements == args.dots  # all are on screen together on even frames
-    from pointlight_dsl import compiler
+    from pointlight_dsl.compiler import document as compiler
 
     lifetime = DotStim(win, compiler.load(Path(__file__).resolve().parent.parent / "library" / "biological-motion" / "limited-lifetime.toml"))
     xy_pix = stim.placement.to_pixels(evaluate.positions(plain))

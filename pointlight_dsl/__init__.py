@@ -31,7 +31,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ._version import __version__
-from .compiler import compile_file
+from .compiler.document import compile_file
 from .diagnostics import Diagnostic, SpecError
 from .evaluate import iter_positions, iter_visible, sample_times
 from .evaluate import visibility as _visibility
@@ -76,9 +76,9 @@ def positions(display: Display, fidelity: str = "exact"):
     """Positions of every dot at every frame: a float64 array (frames, dots, 2).
 
     A dot is NaN in the frames where it is hidden (its visibility windows,
-    design §7.3); `visibility` gives the same as a boolean mask.
+    docs/format.md §7.3); `visibility` gives the same as a boolean mask.
 
-    Frame i is at t = i / samples_per_cycle cycles (design §3); x then y, in
+    Frame i is at t = i / samples_per_cycle cycles (docs/format.md §3); x then y, in
     field units, origin lower-left, y up.  ``fidelity="appendix"`` gives what
     the 1981 BASIC listing plots instead (single precision, pi = 3.1416,
     STEP 1/V accumulated in float32, so the frame count may differ).
@@ -101,21 +101,21 @@ def load_design(path: str | Path):
     Every condition is compiled once to check it; a problem raises
     `SpecError` naming the design file and the place (``/factor/2/levels/1``).
     """
-    from .design import load_design as _load_design
+    from .design.model import load_design as _load_design
 
     return _load_design(path)
 
 
 def compile_condition(design, condition) -> Display:
     """The IR of one condition of a design, as compiling its expanded spec gives."""
-    from .design import compile_condition as _compile_condition
+    from .design.model import compile_condition as _compile_condition
 
     return _compile_condition(design, condition)[0]
 
 
 def __getattr__(name: str):
     if name == "Design":  # imported when asked for, as the registries are
-        from .design import Design
+        from .design.model import Design
 
         return Design
     raise AttributeError(name)
@@ -151,7 +151,7 @@ def read_recording(path: str | Path, rate_hz: float | None = None, marker_set: s
     the walker's 13 markers.  The fitting maths is in `pointlight_dsl.fit`
     (``fit.find_period``, ``fit.fit``) and works on plain arrays.
     """
-    from .recordings import markers, read
+    from .fit.recordings import markers, read
 
     rec = read(path, rate_hz=rate_hz)
     return markers.marker_set(rec, marker_set) if marker_set else rec
@@ -169,6 +169,7 @@ def manipulate(display: Display, calls: list, segments: tuple = (), center: tupl
     from dataclasses import replace
 
     from . import ir, manipulations
+    from .compiler import manipulate
 
     context = manipulations.Context(
         owner=None,
@@ -179,7 +180,7 @@ def manipulate(display: Display, calls: list, segments: tuple = (), center: tupl
         field=display.field,
         segments=tuple(tuple(s) for s in segments),
     )
-    dots, applied = manipulations.apply(calls, display.dots, context)
+    dots, applied = manipulate.apply(calls, display.dots, context)
     return ir.normalise(replace(display, dots=dots, manipulations=display.manipulations + applied))
 
 
@@ -191,3 +192,71 @@ def ir_sha256(display: Display) -> str:
     from .web import ir_sha256 as _ir_sha256
 
     return _ir_sha256(display)
+
+
+# --------------------------------------------------------------------------
+# Module paths of the previous release (before the stage folders), kept
+# working for one release: importing one warns and gives the module from its
+# new place.  The old modules that are now folders of the same name
+# (compiler, design, methods) forward their names from the folder itself.
+_MOVED = {
+    "apparatus": "spec.apparatus",
+    "basic_import": "historical.basic_import",
+    "calls": "spec.calls",
+    "checks": "compiler.checks",
+    "design_build": "design.build",
+    "design_cli": "design.cli",
+    "design_paths": "design.paths",
+    "estimate": "backends.estimate",
+    "expand": "compiler.expand",
+    "fastcheck": "spec.fastcheck",
+    "figures": "compiler.figures",
+    "fit_cli": "fit.cli",
+    "fit_period": "fit.period",
+    "fit_plot": "fit.plot",
+    "fit_spec": "fit.spec",
+    "limits": "spec.limits",
+    "macros": "spec.macros",
+    "methods_citations": "methods.citations",
+    "methods_format": "methods.format",
+    "parser": "spec.parser",
+    "recordings": "fit.recordings",
+    "recordings.bvh_file": "fit.recordings.bvh_file",
+    "recordings.c3d_file": "fit.recordings.c3d_file",
+    "recordings.markers": "fit.recordings.markers",
+    "recordings.markers_csv": "fit.recordings.markers_csv",
+    "schema": "spec.schema",
+    "terak_replay": "historical.terak_replay",
+}
+
+
+class _MovedLoader:
+    def __init__(self, new: str):
+        self.new = new
+
+    def create_module(self, spec):
+        import importlib
+        import warnings
+
+        warnings.warn(f"{spec.name} moved to {self.new}; the old path goes in the next release", DeprecationWarning, stacklevel=2)
+        return importlib.import_module(self.new)
+
+    def exec_module(self, module):
+        pass
+
+
+class _MovedFinder:
+    @staticmethod
+    def find_spec(name, path=None, target=None):
+        prefix, _, rest = name.partition(".")
+        if prefix != __name__ or rest not in _MOVED:
+            return None
+        from importlib.machinery import ModuleSpec
+
+        return ModuleSpec(name, _MovedLoader(f"{__name__}.{_MOVED[rest]}"))
+
+
+import sys as _sys  # noqa: E402
+
+if not any(isinstance(f, _MovedFinder) for f in _sys.meta_path):
+    _sys.meta_path.insert(0, _MovedFinder())

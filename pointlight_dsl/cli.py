@@ -1,4 +1,4 @@
-"""pldc: the command line (design §5).
+"""pldc: the command line (docs/format.md §5).
 
 Exit status: 0 success; 2 a bad spec, bad option or bad input file (one line
 per problem on stderr, no traceback); 1 an internal error.  Every output is
@@ -18,27 +18,27 @@ from typing import Sequence
 
 from . import backends as backend_registry
 from ._version import __version__
-from .compiler import DEFAULT_MAX_SAMPLES, MAX_SAMPLES_ENV, compile_file
-from .expand import spec_document
+from .compiler.document import DEFAULT_MAX_SAMPLES, MAX_SAMPLES_ENV, compile_file
+from .compiler.expand import spec_document
 from .diagnostics import Diagnostic, SpecError
 from .ir import to_json
-from .limits import add_output_cap, apply_output_cap
-from .macros import MACROS
+from .spec.limits import add_output_cap, apply_output_cap
+from .spec.macros import MACROS
 from .output import Outputs
 
 # Commands implemented in their own modules, imported only when used.  Each
 # module has add_arguments(parser, command) and run(args, command) -> int.
 EXTERNAL_COMMANDS = {
-    "import-basic": ("pointlight_dsl.basic_import", "read a 1981 input deck and write the equivalent spec"),
-    "terak-replay": ("pointlight_dsl.terak_replay", "replay a Terak stream or dump into PNG frames or an MP4"),
+    "import-basic": ("pointlight_dsl.historical.basic_import", "read a 1981 input deck and write the equivalent spec"),
+    "terak-replay": ("pointlight_dsl.historical.terak_replay", "replay a Terak stream or dump into PNG frames or an MP4"),
     "build": ("pointlight_dsl.build", "build every spec under a folder with the chosen backends (incremental)"),
     "verify": ("pointlight_dsl.build", "rebuild a built library and check it against its manifest"),
     "manipulations": ("pointlight_dsl.manipulations.command", "list the manipulations with their parameters and citations"),
-    "design": ("pointlight_dsl.design_cli", "write the spec of every condition of a design, with conditions.csv and .json"),
-    "methods": ("pointlight_dsl.methods", "write the Methods section (paragraph, parameter table, references) of specs or a design"),
+    "design": ("pointlight_dsl.design.cli", "write the spec of every condition of a design, with conditions.csv and .json"),
+    "methods": ("pointlight_dsl.methods.text", "write the Methods section (paragraph, parameter table, references) of specs or a design"),
     "models": ("pointlight_dsl.models.listing", "list the figure models with parameters, markers, segments and citations"),
-    "fit": ("pointlight_dsl.fit_cli", "fit a recording (CSV, C3D, BVH) with sinusoids and write the spec, with an error report"),
-    "jspsych": ("pointlight_dsl.web.jspsych", "write the jsPsych 8 plugin and an example experiment into a folder"),
+    "fit": ("pointlight_dsl.fit.cli", "fit a recording (CSV, C3D, BVH) with sinusoids and write the spec, with an error report"),
+    "jspsych": ("pointlight_dsl.design.jspsych", "write the jsPsych 8 plugin and an example experiment into a folder"),
 }
 
 COMMANDS = {
@@ -219,7 +219,7 @@ def _cmd_check(parser: argparse.ArgumentParser, rest: list[str]) -> int:
     bad = 0
     for f in files:
         try:
-            from .design_cli import check_path
+            from .design.cli import check_path
 
             warnings = check_path(f, args.max_samples)  # None: not a design
             if warnings is None:
@@ -279,7 +279,7 @@ def _cmd_backends(parser: argparse.ArgumentParser, rest: list[str]) -> int:
 
 
 def _cmd_schema(parser: argparse.ArgumentParser, rest: list[str]) -> int:
-    from .schema import installed_schema_text
+    from .spec.schema import installed_schema_text
 
     parser.parse_args(rest)
     sys.stdout.write(installed_schema_text())

@@ -1,4 +1,4 @@
-"""Sample times and dot positions (design §3), vectorised with numpy.
+"""Sample times and dot positions (docs/format.md §3), vectorised with numpy.
 
 Two fidelities:
 
@@ -113,7 +113,7 @@ def _positions_appendix(display: Display, i: np.ndarray) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------
-# Visibility (design §7.3).  Dots always in sight are evaluated densely, as
+# Visibility (docs/format.md §7.3).  Dots always in sight are evaluated densely, as
 # above; dots with windows only on the frames of their windows, so the cost
 # follows the visible samples (6,000 one-life dots of 8 frames each cost
 # 48,000 samples, not 36 million).

@@ -40,7 +40,7 @@ Window = tuple[int, int]
 
 @dataclass(frozen=True)
 class Manipulation:
-    """A manipulation the compiler applied (design §7.4), for the record.
+    """A manipulation the compiler applied (docs/format.md §7.4), for the record.
 
     ``owner`` is the figure's name (None: the display's own list), ``place``
     the name that went into the random hash, ``params`` the values used
@@ -56,7 +56,7 @@ class Manipulation:
 
 @dataclass(frozen=True)
 class Dot:
-    """One light dot (design §7.3).
+    """One light dot (docs/format.md §7.3).
 
     ``drift_per_cycle`` is a linear term in field units per display cycle,
     ``visible`` the half-open frame windows ``[first, end)`` in which it is
@@ -81,7 +81,7 @@ class Dot:
 
 @dataclass(frozen=True)
 class Display:
-    """A whole display: its time base (design §3) and its dots, in spec order."""
+    """A whole display: its time base (docs/format.md §3) and its dots, in spec order."""
 
     name: str
     samples_per_cycle: float
@@ -97,7 +97,7 @@ class Display:
 
     @property
     def frame_count(self) -> int:
-        """N of design §3: floor(M*V + 1e-9) + (1 if endpoint else 0)."""
+        """N of docs/format.md §3: floor(M*V + 1e-9) + (1 if endpoint else 0)."""
         return frame_count(self.samples_per_cycle, self.cycles, self.endpoint)
 
     @property

@@ -1,4 +1,4 @@
-"""Field-to-pixel mapping and dot drawing shared by raster backends (design §6).
+"""Field-to-pixel mapping and dot drawing shared by raster backends (docs/format.md §6).
 
 The field (width x height in spec units, y up, origin lower-left) is scaled
 uniformly to fit the output and centred; y is flipped, since screen rows go

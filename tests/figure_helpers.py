@@ -7,7 +7,7 @@ from dataclasses import replace
 import numpy as np
 
 from pointlight_dsl import ir
-from pointlight_dsl.compiler import compile_document
+from pointlight_dsl.compiler.document import compile_document
 from pointlight_dsl.evaluate import positions_at
 
 

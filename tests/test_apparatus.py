@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from pointlight_dsl import compiler
-from pointlight_dsl.apparatus import Apparatus, size_cm, visual_angle_deg
+from pointlight_dsl.compiler import document as compiler
+from pointlight_dsl.spec.apparatus import Apparatus
+from pointlight_dsl.spec.units import size_cm, visual_angle_deg
 from tests.conftest import write_spec
 
 # Hand-computed: 2*atan(0.5/57) = 2 * 0.0087717 rad = 0.0175434 rad = 1.00516 deg.

@@ -43,8 +43,8 @@ from basic_helpers import (
 )
 from pointlight_dsl import evaluate, ir
 from pointlight_dsl.backends import basic
-from pointlight_dsl.compiler import load
-from pointlight_dsl.design import is_design_file
+from pointlight_dsl.compiler.document import load
+from pointlight_dsl.design.model import is_design_file
 
 ROOT = Path(__file__).resolve().parent.parent
 GOLDEN = ROOT / "tests" / "golden" / "basic"

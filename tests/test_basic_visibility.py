@@ -1,4 +1,4 @@
-"""Drift and visibility windows in the basic backend (issue 11).
+"""Drift and visibility windows in the basic backend (docs/format.md §7.3).
 
 The appendix listing cannot express them and says so; the gwbasic and
 bwbasic programs implement both, and run in the real interpreters: a dot's

@@ -185,7 +185,8 @@ def test_backends_are_imported_only_when_used(tmp_path):
     code = (
         "import sys; from pointlight_dsl.cli import main; "
         f"assert main(['compile', {str(s)!r}, '-b', 'csv', '-o', {str(tmp_path / 'o.csv')!r}]) == 0; "
-        "print(sorted(m for m in sys.modules if m.startswith('pointlight_dsl.backends.') or m in ('imageio', 'imageio_ffmpeg')))"
+        "from pointlight_dsl.backends import BACKENDS; "
+        "print(sorted(m for m in sys.modules if m.removeprefix('pointlight_dsl.backends.') in BACKENDS or m in ('imageio', 'imageio_ffmpeg')))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
     assert out.returncode == 0, out.stderr

@@ -10,7 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from pointlight_dsl import build, design
+from pointlight_dsl import build
+from pointlight_dsl.design import model as design
 
 BASE = """pointlight = 1
 [display]
@@ -157,7 +158,7 @@ def test_a_tampered_designs_record_deletes_nothing_outside(lib, tmp_path):
     (out / build.MANIFEST_NAME).write_text(json.dumps(manifest))
     from pointlight_dsl.diagnostics import SpecError
 
-    # A manifest is untrusted input (issue 10): a bad one is refused, naming its place, and nothing is deleted.
+    # A manifest is untrusted input (docs/security.md): a bad one is refused, naming its place, and nothing is deleted.
     with pytest.raises(SpecError, match="bad manifest"):
         _build(lib, out)
     assert precious.read_text() == "keep"

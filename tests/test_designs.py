@@ -11,8 +11,9 @@ from pathlib import Path
 
 import pytest
 
-from pointlight_dsl import compiler, design
-from pointlight_dsl.design import load_design
+from pointlight_dsl.compiler import document as compiler
+from pointlight_dsl.design import model as design
+from pointlight_dsl.design.model import load_design
 
 ROOT = Path(__file__).resolve().parent.parent
 CIRCLE = ROOT / "library" / "shum-1981" / "circle.toml"

@@ -7,8 +7,8 @@ import math
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from pointlight_dsl.fastcheck import FAST_FROM_DOTS, dot_is_valid, validate_document
-from pointlight_dsl.parser import validate
+from pointlight_dsl.spec.fastcheck import FAST_FROM_DOTS, dot_is_valid, validate_document
+from pointlight_dsl.spec.parser import validate
 
 values = st.one_of(
     st.integers(-3, 40),

@@ -1,4 +1,4 @@
-"""Figures: views (design §7.2), inline groups, the wheel, names, drift and windows, expand."""
+"""Figures: views (docs/format.md §7.2), inline groups, the wheel, names, drift and windows, expand."""
 
 from __future__ import annotations
 
@@ -12,9 +12,10 @@ import tomli_w
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from pointlight_dsl import figures, ir
-from pointlight_dsl.compiler import compile_document
-from pointlight_dsl.expand import spec_document
+from pointlight_dsl.compiler import figures
+from pointlight_dsl import ir
+from pointlight_dsl.compiler.document import compile_document
+from pointlight_dsl.compiler.expand import spec_document
 from pointlight_dsl.diagnostics import SpecError
 from pointlight_dsl.models import MODELS
 
@@ -355,7 +356,7 @@ LIBRARY = __import__("pathlib").Path(__file__).resolve().parent.parent / "librar
 
 
 def test_library_walker_crossing_the_screen_keeps_its_feet_planted():
-    from pointlight_dsl.compiler import load
+    from pointlight_dsl.compiler.document import load
 
     d = load(LIBRARY / "cutting-1978" / "walker-translating.toml")
     stride = d.dots[0].drift_per_cycle[0]
@@ -370,7 +371,7 @@ def test_library_walker_crossing_the_screen_keeps_its_feet_planted():
 @pytest.mark.parametrize("lights", [1, 2, 4])
 @pytest.mark.parametrize("hub", [False, True])
 def test_library_wheels_have_their_lights(lights, hub):
-    from pointlight_dsl.compiler import load
+    from pointlight_dsl.compiler.document import load
 
     d = load(LIBRARY / "proffitt-cutting-1979" / f"wheel-{lights}{'-hub' if hub else ''}.toml")
     assert [dot.name for dot in d.dots] == [f"wheel.rim{i + 1}" for i in range(lights)] + (["wheel.hub"] if hub else [])
@@ -378,7 +379,7 @@ def test_library_wheels_have_their_lights(lights, hub):
 
 
 def test_display_manipulation_hook_results_are_checked_per_figure(monkeypatch):
-    # A stand-in for issue 12: the display hook doubles figure w's dots and moves one off the field.
+    # A stand-in manipulation: the display hook doubles figure w's dots and moves one off the field.
     def hook(dots, figs_, meta, field, file, timebase):
         assert [f.name for f in figs_] == ["w"] and figs_[0].segments
         extra = tuple(ir.Dot(f"{d.name}_copy", (d.center[0] + 1000, d.center[1]), d.x, d.y) for d in dots if d.name.startswith("w."))

@@ -21,7 +21,7 @@ from hypothesis import strategies as st
 from conftest import LIBRARY, write_spec
 from pointlight_dsl import fit as F
 from pointlight_dsl import ir
-from pointlight_dsl.compiler import compile_file
+from pointlight_dsl.compiler.document import compile_file
 from pointlight_dsl.evaluate import positions
 
 
@@ -138,7 +138,7 @@ def _round_trip(pldc, tmp_path, spec: Path, *extra) -> tuple[ir.Display, ir.Disp
 
 
 def library_specs():
-    from pointlight_dsl.design import is_design_file
+    from pointlight_dsl.design.model import is_design_file
 
     return sorted(p for p in LIBRARY.rglob("*") if p.suffix in (".toml", ".json") and not is_design_file(p))
 

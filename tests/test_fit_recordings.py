@@ -13,8 +13,8 @@ import pytest
 
 from conftest import ROOT
 from pointlight_dsl import fit as F
-from pointlight_dsl.compiler import compile_file
-from pointlight_dsl.recordings import read
+from pointlight_dsl.compiler.document import compile_file
+from pointlight_dsl.fit.recordings import read
 
 # shared/ lies beside the checkout (CI, /work/main), or one level up from a worktree.
 CMU = ROOT.parent / "shared" / "data" / "mocap" / "cmu-131_02.bvh"
@@ -148,7 +148,7 @@ def test_frame_only_csv_needs_a_rate(pldc, tmp_path):
 
 
 def _walk():
-    from pointlight_dsl.recordings import markers
+    from pointlight_dsl.fit.recordings import markers
 
     return markers.marker_set(read(CMU), "walker13")
 
@@ -248,7 +248,7 @@ def test_manipulations_apply_to_the_fitted_walker(pldc, walk_spec, tmp_path):
     import importlib.util
 
     if importlib.util.find_spec("pointlight_dsl.manipulations") is None:
-        pytest.skip("manipulations (issue 12) are not in this tree yet")
+        pytest.skip("manipulations are not in this tree yet")
     text = walk_spec.read_text().replace("view = {", 'manipulations = ["mirror()", "lifetime(frames=8, dots=20, seed=7)"]\nview = {', 1)
     spec = tmp_path / "walk-lifetime.toml"
     spec.write_text(text)
@@ -265,7 +265,7 @@ def test_manipulations_apply_to_the_fitted_walker(pldc, walk_spec, tmp_path):
 def _walker_3d(spec: Path, tmp_path: Path):
     """The library walker's 3D marker paths, from its compiles at azimuth 0 and 90.
 
-    At azimuth 90, x' = -z (design §7.2), so the two views give x, y, z.
+    At azimuth 90, x' = -z (docs/format.md §7.2), so the two views give x, y, z.
     """
     from pointlight_dsl.evaluate import positions
 

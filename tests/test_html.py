@@ -15,9 +15,10 @@ from pathlib import Path
 import pytest
 
 import pointlight_dsl as pl
-from pointlight_dsl import backends, compiler, ir, web
+from pointlight_dsl import backends, ir, web
+from pointlight_dsl.compiler import document as compiler
 from pointlight_dsl.cli import main
-from pointlight_dsl.design import is_design_file
+from pointlight_dsl.design.model import is_design_file
 from pointlight_dsl.output import Outputs
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -215,7 +216,7 @@ def _options(path: Path) -> dict:
 
 
 def test_dot_radius_in_degrees_with_an_apparatus(tmp_path):
-    apparatus = pytest.importorskip("pointlight_dsl.apparatus")  # [apparatus] is the designs work's
+    apparatus = pytest.importorskip("pointlight_dsl.spec.apparatus")  # [apparatus] is the designs work's
     spec = tmp_path / "seen.toml"
     spec.write_text(APPARATUS_SPEC.format(screen="screen_px = [1920, 1080]\nscreen_width_cm = 53.1"))
     out = tmp_path / "seen.html"

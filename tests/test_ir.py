@@ -13,9 +13,9 @@ from hypothesis import strategies as st
 
 import pointlight_dsl as pl
 from pointlight_dsl import ir
-from pointlight_dsl.compiler import compile_document
+from pointlight_dsl.compiler.document import compile_document
 from pointlight_dsl.evaluate import positions_at
-from pointlight_dsl.macros import MACROS
+from pointlight_dsl.spec.macros import MACROS
 
 from conftest import write_spec
 
@@ -139,7 +139,7 @@ def specs(draw):
 @settings(max_examples=150, deadline=None)
 @given(specs())
 def test_expand_then_compile_gives_the_same_ir(doc):
-    from pointlight_dsl.expand import spec_document
+    from pointlight_dsl.compiler.expand import spec_document
 
     display, _ = compile_document(doc)
     expanded = tomli_w.dumps(spec_document(display))

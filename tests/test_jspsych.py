@@ -14,7 +14,8 @@ from pathlib import Path
 import pytest
 
 import webdriver
-from pointlight_dsl import compiler, ir, web
+from pointlight_dsl.compiler import document as compiler
+from pointlight_dsl import ir, web
 from pointlight_dsl.cli import main
 from test_html import ROOT, drift_and_windows
 

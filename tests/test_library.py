@@ -11,8 +11,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pointlight_dsl import cli, compiler, evaluate
-from pointlight_dsl.design import is_design_file
+from pointlight_dsl import cli, evaluate
+from pointlight_dsl.compiler import document as compiler
+from pointlight_dsl.design.model import is_design_file
 
 REPO = Path(__file__).resolve().parent.parent
 LIBRARY = REPO / "library"

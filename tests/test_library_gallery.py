@@ -11,7 +11,9 @@ import json
 import os
 from pathlib import Path
 
-from pointlight_dsl import build, cli, compiler, design_build
+from pointlight_dsl import build, cli
+from pointlight_dsl.compiler import document as compiler
+from pointlight_dsl.design import build as design_build
 
 REPO = Path(__file__).resolve().parent.parent
 GALLERY = REPO / "docs" / "gallery"

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 import pointlight_dsl as pl
-from pointlight_dsl.compiler import compile_document
-from pointlight_dsl.macros import MACROS
-from pointlight_dsl.schema import build_schema
+from pointlight_dsl.compiler.document import compile_document
+from pointlight_dsl.spec.macros import MACROS
+from pointlight_dsl.spec.schema import build_schema
 
 
 def display(motion: str, v: float = 720, m: float = 1):
@@ -131,7 +131,7 @@ def test_schema_macro_tables_agree_with_the_registry():
 def test_schema_file_is_what_the_registry_generates():
     from pathlib import Path
 
-    from pointlight_dsl.schema import schema_text
+    from pointlight_dsl.spec.schema import schema_text
 
     path = Path(__file__).parent.parent / "schema" / "pointlight.schema.json"
     assert path.read_text() == schema_text(), "regenerate: python -m pointlight_dsl.schema > schema/pointlight.schema.json"

@@ -1,4 +1,4 @@
-"""Manipulations (design §7.4), checked on compiled positions, not on their own internals.
+"""Manipulations (docs/format.md §7.4), checked on compiled positions, not on their own internals.
 
 Each test compiles a display twice, without and with the manipulation, and
 compares what a backend would draw.  Display-level manipulations act about
@@ -15,7 +15,8 @@ import pytest
 
 from conftest import write_spec
 from pointlight_dsl import ir, manipulations
-from pointlight_dsl.compiler import compile_file
+from pointlight_dsl.compiler import manipulate
+from pointlight_dsl.compiler.document import compile_file
 from pointlight_dsl.evaluate import positions, positions_at, visibility
 from pointlight_dsl.manipulations import rng
 
@@ -76,7 +77,7 @@ def test_reverse_keeps_drift_and_windows_in_step(tmp_path):
     base = compile_doc(tmp_path, None, dots=dots, name="base")
     moving = replace(base, dots=(replace(base.dots[0], drift_per_cycle=(7.0, -3.0), visible=((2, 9), (30, 40))),))
     ctx = context_for(moving)
-    dots_, _ = manipulations.apply(["reverse()"], moving.dots, ctx)
+    dots_, _ = manipulate.apply(["reverse()"], moving.dots, ctx)
     after = replace(moving, dots=dots_)
     np.testing.assert_allclose(positions(after), positions(moving)[::-1], atol=1e-9)
     assert (visibility(after) == visibility(moving)[::-1]).all()
@@ -157,7 +158,7 @@ def test_linear_maps_act_on_drift_too(tmp_path):
     base = compile_doc(tmp_path, None, name="base")
     moving = replace(base, dots=tuple(replace(d, drift_per_cycle=(4.0, 1.0)) for d in base.dots))
     for calls, m in ((["rotate(90)"], [[0, -1], [1, 0]]), (["scale(2, 3)"], [[2, 0], [0, 3]]), (["invert()"], [[1, 0], [0, -1]])):
-        dots, _ = manipulations.apply(calls, moving.dots, context_for(moving))
+        dots, _ = manipulate.apply(calls, moving.dots, context_for(moving))
         np.testing.assert_allclose(positions(replace(moving, dots=dots)), CENTER + (positions(moving) - CENTER) @ np.array(m).T, atol=1e-9)
 
 
@@ -235,7 +236,7 @@ SEGMENTS = (("a", "b"), ("b", "c"))
 @pytest.mark.parametrize("frames, count", [(2, 3), (5, 4), (1, 2), (7, 1)])
 def test_lifetime_shows_exactly_dots_each_on_a_segment(tmp_path, frames, count):
     base = compile_doc(tmp_path, None, name="base", cycles=3)
-    dots, record = manipulations.apply([f"lifetime(frames={frames}, dots={count}, seed=9)"], base.dots, context_for(base, SEGMENTS))
+    dots, record = manipulate.apply([f"lifetime(frames={frames}, dots={count}, seed=9)"], base.dots, context_for(base, SEGMENTS))
     after = replace(base, dots=dots)
     seen = visibility(after)
     n = base.frame_count
@@ -260,9 +261,9 @@ def test_lifetime_without_segments_is_an_error(tmp_path):
 
     base = compile_doc(tmp_path, None, name="base")
     with pytest.raises(SpecError, match="lifetime needs segments, and the display has none"):
-        manipulations.apply(["lifetime(2, 3, seed=1)"], base.dots, context_for(base))
+        manipulate.apply(["lifetime(2, 3, seed=1)"], base.dots, context_for(base))
     with pytest.raises(SpecError, match="figure 'w' has none") as e:
-        manipulations.apply(["lifetime(2, 3, seed=1)"], base.dots, context_for(base, owner="w"))
+        manipulate.apply(["lifetime(2, 3, seed=1)"], base.dots, context_for(base, owner="w"))
     assert "segments" in e.value.diagnostics[0].hint
 
 

@@ -12,7 +12,7 @@ import pytest
 
 from conftest import write_spec
 from pointlight_dsl import ir
-from pointlight_dsl.compiler import compile_file
+from pointlight_dsl.compiler.document import compile_file
 from pointlight_dsl.diagnostics import SpecError
 from pointlight_dsl.evaluate import positions, positions_at, visibility
 from pointlight_dsl.manipulations import rng

@@ -14,7 +14,8 @@ from dataclasses import replace
 from pathlib import Path
 
 from pointlight_dsl import ir, manipulations
-from pointlight_dsl.compiler import compile_file
+from pointlight_dsl.compiler import manipulate
+from pointlight_dsl.compiler.document import compile_file
 
 GOLDEN = Path(__file__).parent / "golden" / "manipulations"
 REGEN = bool(os.environ.get("PLDC_REGEN_GOLDEN"))
@@ -43,5 +44,5 @@ def test_lifetime_draws_are_pinned():
         field=base.field,
         segments=(("a", "b"), ("b", "c")),
     )
-    dots, applied = manipulations.apply(["lifetime(frames=2, dots=2, seed=3)"], base.dots, context)
+    dots, applied = manipulate.apply(["lifetime(frames=2, dots=2, seed=3)"], base.dots, context)
     check("lifetime", ir.normalise(replace(base, dots=dots, manipulations=applied)))

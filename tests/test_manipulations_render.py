@@ -19,6 +19,7 @@ import pytest
 import pointlight_dsl as pl
 from conftest import ROOT, write_spec
 from pointlight_dsl import ir, manipulations
+from pointlight_dsl.compiler import manipulate
 from pointlight_dsl.raster import PixelMapping
 from test_mp4 import decode, encode
 
@@ -44,7 +45,7 @@ def lifetime_display(tmp_path: Path, frames=3, count=3) -> ir.Display:
     spec = write_spec(tmp_path / "group.toml", {"pointlight": 1, "display": {"name": "group", "samples_per_cycle": 12, "cycles": 2}, "dot": GROUP})
     base = pl.load(spec)
     context = manipulations.Context(None, ("display", "manipulations"), (160.0, 120.0), base.frame_count, base.samples_per_cycle, base.field, SEGMENTS)
-    dots, applied = manipulations.apply([f"lifetime(frames={frames}, dots={count}, seed=4)"], base.dots, context)
+    dots, applied = manipulate.apply([f"lifetime(frames={frames}, dots={count}, seed=4)"], base.dots, context)
     return ir.normalise(replace(base, dots=dots, manipulations=applied))
 
 
@@ -107,7 +108,7 @@ def test_mp4_dots_appear_and_vanish_on_their_frames(tmp_path, make):
 
 def test_terak_draws_and_erases_each_life_on_its_frames(tmp_path):
     from test_terak_visibility import dump_frames, expected_frames, render
-    from pointlight_dsl.terak_replay import read_frames
+    from pointlight_dsl.historical.terak_replay import read_frames
 
     d = lifetime_walker(tmp_path, count=4)
     render(d, tmp_path / "life.fb")

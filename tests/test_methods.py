@@ -11,7 +11,8 @@ from pathlib import Path
 
 import pytest
 
-from pointlight_dsl import macros, methods, methods_citations
+from pointlight_dsl.spec import macros
+from pointlight_dsl.methods import text as methods, citations as methods_citations
 
 GOLDEN = Path(__file__).parent / "golden" / "methods"
 REGEN = bool(os.environ.get("PLDC_REGEN_GOLDEN"))

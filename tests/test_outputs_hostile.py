@@ -175,7 +175,7 @@ def test_an_output_larger_than_the_free_space_is_refused_before_work(tmp_path, t
 
 
 def test_a_full_disk_is_exit_2_naming_the_file_and_the_old_output_stays(tmp_path, tiny_disk, capsys, monkeypatch):
-    from pointlight_dsl import estimate
+    from pointlight_dsl.backends import estimate
 
     monkeypatch.setattr(estimate, "free_bytes", lambda target: None)  # as if the disk could not say
     s = spec(tmp_path / "s.toml", v=100, m=100)

@@ -1,4 +1,4 @@
-"""The pascal backend (issue 17): a UCSD Pascal program, compiled with Free Pascal and run.
+"""The pascal backend: a UCSD Pascal program, compiled with Free Pascal and run.
 
 Each display's program is compiled once with Debian's fpc (``fpc -Mtp``)
 against the shim unit pldc writes beside it, and run: its frame dumps must
@@ -27,7 +27,7 @@ from pointlight_dsl.backends import Job, pascal, terak
 from pointlight_dsl.diagnostics import SpecError
 from pointlight_dsl.evaluate import positions
 from pointlight_dsl.output import Outputs
-from pointlight_dsl.design import is_design_file
+from pointlight_dsl.design.model import is_design_file
 
 ROOT = Path(__file__).resolve().parent.parent
 GOLDEN = ROOT / "tests" / "golden" / "pascal"

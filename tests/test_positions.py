@@ -1,4 +1,4 @@
-"""Compiled CSV equals a direct evaluation of design §2's formulas (§3 time base)."""
+"""Compiled CSV equals a direct evaluation of docs/format.md §2's formulas (§3 time base)."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ FIELD = 320.0
 
 
 def direct(doc: dict) -> np.ndarray:
-    """Positions (frames, dots, 2) written straight from design §2 and §3."""
+    """Positions (frames, dots, 2) written straight from docs/format.md §2 and §3."""
     d = doc["display"]
     v, m = d["samples_per_cycle"], d["cycles"]
     n = math.floor(m * v + 1e-9) + (1 if d.get("endpoint", True) else 0)

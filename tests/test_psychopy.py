@@ -19,7 +19,8 @@ import numpy as np
 import pytest
 
 from psychopy_window import WINDOW_PX, capture, centroid, image_of, open_window, require_psychopy, xserver
-from pointlight_dsl import backends, compiler, evaluate, ir
+from pointlight_dsl import backends, evaluate, ir
+from pointlight_dsl.compiler import document as compiler
 from pointlight_dsl.output import Outputs
 from pointlight_dsl.psychopy import DotStim, FrameRateWarning, monitor, place, play
 from pointlight_dsl.raster import PixelMapping
@@ -224,7 +225,7 @@ def test_walkers_frame_after_frame(pldc, tmp_path, win, name):
 
 
 def test_appendix_fidelity_shows_what_the_listing_plots(pldc, tmp_path, win):
-    # V = 10, M = 1: the 1981 listing plots 10 points, not 11 (design §3).
+    # V = 10, M = 1: the 1981 listing plots 10 points, not 11 (docs/format.md §3).
     spec = tmp_path / "ten.toml"
     spec.write_text('pointlight = 1\n[display]\nname = "ten"\nsamples_per_cycle = 10\ncycles = 1\n[[dot]]\nmotion = "circle(r=50)"\n')
     display = compiler.load(spec)

@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 
 from psychopy_window import require_psychopy, xserver
-from pointlight_dsl import compiler
+from pointlight_dsl.compiler import document as compiler
 
 ROOT = Path(__file__).resolve().parent.parent
 DOC = ROOT / "docs" / "python-api.md"

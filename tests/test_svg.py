@@ -1,4 +1,4 @@
-"""SVG backend: the file's geometry is the evaluated positions (design §6 mapping).
+"""SVG backend: the file's geometry is the evaluated positions (docs/format.md §6 mapping).
 
 Every output is parsed as XML; the trajectory path, the sample marks and the
 animation values are read back and compared with `evaluate.positions` mapped
@@ -18,7 +18,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from pointlight_dsl import backends, compiler, evaluate, ir
+from pointlight_dsl import backends, evaluate, ir
+from pointlight_dsl.compiler import document as compiler
 from pointlight_dsl.backends import Job, svg
 from pointlight_dsl.diagnostics import SpecError
 from pointlight_dsl.output import Outputs
@@ -301,7 +302,7 @@ def test_animation_values_are_the_frames(tmp_path):
 
 
 def test_appendix_fidelity_when_asked(tmp_path):
-    # V=10, M=1: the 1981 listing plots 10 points, not 11 (design §3).
+    # V=10, M=1: the 1981 listing plots 10 points, not 11 (docs/format.md §3).
     display = ir.Display(name="v10", samples_per_cycle=10, cycles=1, dots=(ir.Dot("d", (160.0, 120.0), x=(ir.Component(1, 50, 0),), y=(ir.Component(1, 50, 0.25),)),))
     expected = PixelMapping(640, 480, display.field).to_pixels(evaluate.positions(display, "appendix"))[:, 0]
     assert len(expected) == 10

@@ -21,7 +21,8 @@ import numpy as np
 import pytest
 
 from browser import require_chromium, screenshot
-from pointlight_dsl import compiler, evaluate, ir
+from pointlight_dsl.compiler import document as compiler
+from pointlight_dsl import evaluate, ir
 from pointlight_dsl.backends import svg
 from pointlight_dsl.raster import PixelMapping
 from test_svg import NS, pixels, render

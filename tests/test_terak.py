@@ -1,4 +1,4 @@
-"""The terak backend: operation streams and framebuffer dumps (issue 4).
+"""The terak backend: operation streams and framebuffer dumps (docs/terak-frame-stream.md).
 
 The dumps are read here with a few lines of numpy of our own, straight from
 the layout in docs/terak-frame-stream.md (240 lines of 20 little-endian
@@ -25,8 +25,8 @@ from pointlight_dsl.diagnostics import SpecError
 from pointlight_dsl.evaluate import positions
 from pointlight_dsl.output import Outputs
 from pointlight_dsl.raster import PixelMapping
-from pointlight_dsl.terak_replay import read_frames
-from pointlight_dsl.design import is_design_file
+from pointlight_dsl.historical.terak_replay import read_frames
+from pointlight_dsl.design.model import is_design_file
 
 ROOT = Path(__file__).resolve().parent.parent
 GOLDEN = Path(__file__).resolve().parent / "golden" / "terak"
@@ -55,7 +55,7 @@ def dump_frames(path: Path) -> tuple[dict, np.ndarray]:
 
 
 def expected_frames(display: ir.Display, block_px: int = 3) -> np.ndarray:
-    """Each shown dot's block where design §6 maps its position, XORed together."""
+    """Each shown dot's block where docs/format.md §6 maps its position, XORed together."""
     px = PixelMapping(320, 240, display.field).to_pixels(positions(display))
     shown = ~np.isnan(px[..., 0])  # NaN where a dot is hidden: nothing drawn
     # The block_px square whose centre is nearest the mapped position.
@@ -211,7 +211,7 @@ LIBRARY_SPECS = sorted(p for p in (ROOT / "library").rglob("*") if p.suffix in (
 
 @pytest.mark.parametrize("spec", LIBRARY_SPECS, ids=lambda p: str(p.relative_to(ROOT / "library")))
 def test_library_specs_ops_replay_equals_dumps(spec, tmp_path):
-    compiler = pytest.importorskip("pointlight_dsl.compiler")
+    compiler = pytest.importorskip("pointlight_dsl.compiler.document")
     check_agree(compiler.load(spec), tmp_path)
 
 
@@ -380,7 +380,7 @@ def golden_stem(path: Path) -> str:
 @pytest.mark.parametrize("suffix", [".tfs", ".fb"])
 def test_golden(source, suffix, tmp_path):
     if source.suffix == ".toml":
-        from pointlight_dsl.compiler import load
+        from pointlight_dsl.compiler.document import load
 
         display = load(source)
     else:

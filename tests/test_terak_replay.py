@@ -12,7 +12,7 @@ from pointlight_dsl import backends, ir
 from pointlight_dsl.backends import Job
 from pointlight_dsl.diagnostics import SpecError
 from pointlight_dsl.output import Outputs
-from pointlight_dsl.terak_replay import open_stream, read_frames
+from pointlight_dsl.historical.terak_replay import open_stream, read_frames
 
 
 def dot(name, center, x=(), y=()):

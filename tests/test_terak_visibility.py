@@ -1,4 +1,4 @@
-"""Drift and visibility windows in the terak backend (issue 11).
+"""Drift and visibility windows in the terak backend (docs/format.md §7.3).
 
 A dot is on the screen exactly on the frames of its windows: the dumps are
 read with a few lines of numpy from the documented layout, the operation
@@ -20,7 +20,7 @@ from pointlight_dsl.backends import Job
 from pointlight_dsl.evaluate import positions_at
 from pointlight_dsl.output import Outputs
 from pointlight_dsl.raster import PixelMapping
-from pointlight_dsl.terak_replay import read_frames
+from pointlight_dsl.historical.terak_replay import read_frames
 
 
 def render(display: ir.Display, path: Path, **options) -> Job:
@@ -49,7 +49,7 @@ def windows_mask(display: ir.Display) -> np.ndarray:
 
 
 def expected_frames(display: ir.Display, block_px: int = 3) -> np.ndarray:
-    """The XOR of the blocks of the dots in sight, where design §6 maps them."""
+    """The XOR of the blocks of the dots in sight, where docs/format.md §6 maps them."""
     n = display.frame_count
     t = np.arange(n) / display.samples_per_cycle
     px = PixelMapping(320, 240, display.field).to_pixels(positions_at(display, t))

@@ -1,4 +1,4 @@
-"""Drift and visibility windows in evaluation, the Python API and CSV (design §7.3)."""
+"""Drift and visibility windows in evaluation, the Python API and CSV (docs/format.md §7.3)."""
 
 from __future__ import annotations
 

@@ -19,7 +19,8 @@ import pytest
 from PIL import Image
 
 import webdriver
-from pointlight_dsl import backends, compiler, evaluate
+from pointlight_dsl import backends, evaluate
+from pointlight_dsl.compiler import document as compiler
 from pointlight_dsl.output import Outputs
 from pointlight_dsl.cli import main
 from pointlight_dsl.raster import PixelMapping

@@ -31,7 +31,7 @@ from ..output import Outputs
 from ..progress import Progress
 
 if TYPE_CHECKING:
-    from ..parser import Source
+    from ..spec.parser import Source
 
 
 @dataclass(frozen=True)
@@ -149,7 +149,7 @@ def render(job: Job, backend: str) -> list[Path]:
     """
     module = get(backend).load()
     try:
-        from ..estimate import check
+        from .estimate import check
 
         check(job, backend, module)  # size and memory caps, free space: before any work
         module.render(job)

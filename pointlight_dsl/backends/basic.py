@@ -176,7 +176,7 @@ def _render_appendix(job, spec_path: str) -> None:
 
 def _refuse_motion_the_listing_lacks(display: Display, spec_path: str) -> None:
     """The listing sums sinusoids about a fixed centre on every point: it has
-    no drift term and no visibility windows (design §7.3)."""
+    no drift term and no visibility windows (docs/format.md §7.3)."""
     for index, dot in enumerate(display.dots):
         lacks = []
         if dot.drifts:
@@ -240,7 +240,7 @@ def program(display: Display, dialect: str, spec_path: str = "-", plot: bool = F
     for d, dot in enumerate(display.dots, 1):
         p.add(f"REM DOT {d}: {dot.name.upper()}")
     nc = max(1, max(len(comps) for dot in display.dots for comps in dot.axes))
-    # Drift and visibility windows (design §7.3) add statements only to the
+    # Drift and visibility windows (docs/format.md §7.3) add statements only to the
     # programs of displays that have them.
     drift = any(dot.drifts for dot in display.dots)
     windows = _program_windows(display, gw)

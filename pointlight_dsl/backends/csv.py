@@ -1,9 +1,9 @@
-"""Coordinates as CSV (design §6): ``frame,t,dot,x,y``.
+"""Coordinates as CSV (docs/format.md §6): ``frame,t,dot,x,y``.
 
 A row per frame per dot, frames in order and dots in spec order; ``t`` in
 cycles; x, y in field units, y up.  Floats are written in Python's shortest
 round-trip form (repr), so they read back as the very same float64.
-A dot hidden in a frame (design §7.3) has no row in that frame.
+A dot hidden in a frame (docs/format.md §7.3) has no row in that frame.
 With ``--fidelity appendix`` the rows are what the 1981 listing plots: t is
 its single-precision I, and x, y are single-precision values (written as
 the float64 they convert to, exactly).

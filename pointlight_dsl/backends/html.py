@@ -1,4 +1,4 @@
-"""A self-contained HTML player (issue 15): the IR evaluated in the browser.
+"""A self-contained HTML player (docs/web.md): the IR evaluated in the browser.
 
 One file, no network: a canvas on black, the display's IR embedded as JSON,
 and the shared evaluator (``pointlight_dsl/web/pointlight.js``) with the
@@ -87,10 +87,10 @@ def render(job) -> None:
 def _apparatus(job):
     """The spec's [apparatus], or None (also when this pldc has no apparatus support)."""
     try:
-        from ..apparatus import from_source
+        from ..spec.parser import apparatus_of
     except ImportError:
         return None
-    return from_source(job.source) if getattr(job, "source", None) is not None else None
+    return apparatus_of(job.source) if getattr(job, "source", None) is not None else None
 
 
 def _device_px(apparatus, display: Display) -> list[int] | None:

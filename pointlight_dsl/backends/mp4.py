@@ -1,6 +1,6 @@
 """MP4 video of a display: anti-aliased dots streamed straight into ffmpeg.
 
-One frame per sample (design §3) at the display's frame rate.  Frames are
+One frame per sample (docs/format.md §3) at the display's frame rate.  Frames are
 drawn by `render.DiscRenderer` a block at a time and piped to the ffmpeg that
 imageio-ffmpeg bundles, so memory stays flat however long the display and the
 whole run goes at the encoder's speed.  The video is written to a temporary
@@ -310,9 +310,9 @@ class Plan:
 
 
 def _apparatus(job):
-    from ..apparatus import from_source
+    from ..spec.parser import apparatus_of
 
-    return from_source(job.source) if getattr(job, "source", None) is not None else None
+    return apparatus_of(job.source) if getattr(job, "source", None) is not None else None
 
 
 def _apparatus_size(display, apparatus) -> str | None:
@@ -413,7 +413,7 @@ def frames_per_block(settings: EncoderSettings) -> int:
 def blocks(display, p: Plan) -> Iterator[np.ndarray]:
     """The display's frames in blocks, ready for the encoder."""
     total = frame_total(display, p.fidelity)
-    # Only the visible samples are evaluated and drawn (design §7.3).
+    # Only the visible samples are evaluated and drawn (docs/format.md §7.3).
     chunks = (
         (start, min(start + CHUNK_FRAMES, total), frames, xy)
         for start, frames, _, xy in iter_visible(display, CHUNK_FRAMES, p.fidelity)

@@ -1,4 +1,4 @@
-"""The display as a UCSD Pascal program for the Terak 8510/a (issue 17; docs/historical-replication.md).
+"""The display as a UCSD Pascal program for the Terak 8510/a (docs/historical-replication.md).
 
 Shum (1981) ran his display system in UCSD Pascal on a Terak, plotting and
 erasing each dot with DRAWBLOCK.  This backend writes that kind of program:

@@ -1,4 +1,4 @@
-"""Trajectory plots and animated previews as SVG (issue 5).
+"""Trajectory plots and animated previews as SVG (docs/svg.md).
 
 Static plot (default): the field's outline, each dot's whole path as one
 smooth path, a small mark at every sample (the stroboscopic record of the
@@ -15,7 +15,7 @@ keyTimes divide the duration equally, which is exact where written keyTimes
 would be rounded), looping.  No script, so it plays when the file is opened in
 a browser.
 
-Geometry follows design §6: field units are mapped with `raster.PixelMapping`
+Geometry follows docs/format.md §6: field units are mapped with `raster.PixelMapping`
 for the ``--size`` box (uniform scale, centred, y flipped), and those pixel
 coordinates are what the SVG holds, written with at most two decimals.
 """
@@ -140,7 +140,7 @@ def _positive(value: float | None, default: float, option: str) -> float:
 def dot_samples(display: Display, fidelity: str = "exact") -> list[tuple[np.ndarray, np.ndarray]]:
     """Per dot, its visible frames and its positions there: [(frames, xy (k, 2))].
 
-    Only visible samples are evaluated (design §7.3), so a display of many
+    Only visible samples are evaluated (docs/format.md §7.3), so a display of many
     short-lived dots costs what it shows.
     """
     parts = [(f, d, xy) for _, f, d, xy in iter_visible(display, 1 << 16, fidelity)]

@@ -1,4 +1,4 @@
-"""Terak 8510/a frame streams (design §6; docs/terak-frame-stream.md).
+"""Terak 8510/a frame streams (docs/format.md §6; docs/terak-frame-stream.md).
 
 What the author's UCSD Pascal program would have shown on the Terak's
 320x240 one-bit screen, frame by frame, in two encodings:
@@ -310,7 +310,7 @@ def _plan(job, encoding: str | None = None) -> _Plan:
 def _chunks(plan: _Plan):
     """(start, block origins (n, dots, 2), in sight (n, dots), refresh counts (n,)) for every chunk.
 
-    A dot out of sight (design §7.3: outside its visibility windows) has no
+    A dot out of sight (docs/format.md §7.3: outside its visibility windows) has no
     block; its origin is 0, 0 and means nothing.
     """
     for start, xy in iter_positions(plan.display, chunk_frames=CHUNK_FRAMES, fidelity=plan.fidelity):

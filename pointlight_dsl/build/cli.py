@@ -7,7 +7,7 @@ import sys
 
 from .. import backends
 from ..diagnostics import Diagnostic, SpecError
-from ..limits import add_output_cap, apply_output_cap
+from ..spec.limits import add_output_cap, apply_output_cap
 from .engine import build
 from .executors import cpu_count
 from .plan import parse_backends, parse_option_args

@@ -16,10 +16,11 @@ import time
 from pathlib import Path
 from typing import Any, Sequence
 
-from .. import backends, design_build
+from .. import backends
+from ..design import build as design_build
 from ..diagnostics import Diagnostic, SpecError
-from ..estimate import free_bytes
-from ..limits import human_bytes
+from ..backends.estimate import free_bytes
+from ..spec.limits import human_bytes
 from ..output import Outputs
 from ..progress import Progress
 from . import manifest, plan
@@ -103,7 +104,7 @@ class _Build:
         report = self.report
         recorded = [rel for e in self.old_entries.values() for rel in e["files"]]
         manifest.sweep_temporaries(self.outdir, [*recorded, MANIFEST_NAME, INDEX_NAME])
-        # A design file stands for its conditions, one input each (design_build.py).
+        # A design file stands for its conditions, one input each (design/build.py).
         self.inputs, design_errors, self.failed_designs = design_build.library_inputs(self.root, specs)
         report.errors.extend(design_errors)
         report.failed.extend(self.failed_designs)

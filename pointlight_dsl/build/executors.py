@@ -6,7 +6,7 @@ job is `run_job`: a pure function of a picklable `Task` that compiles into
 a private scratch folder and returns the output files' bytes and hashes.
 It never touches OUTDIR; the parent process alone writes every file
 (atomically) and alone owns the manifest.  So an executor can be a process
-pool on this machine (`LocalExecutor`, ``-j``) or a cluster (Dask, issue 16)
+pool on this machine (`LocalExecutor`, ``-j``) or a cluster (Dask, docs/cluster.md)
 with no shared file system.
 
 Local workers die with their parent whatever the signal it gets (even
@@ -32,7 +32,7 @@ from typing import Iterator
 
 from .. import backends
 from ..diagnostics import Diagnostic, SpecError
-from ..limits import failure_text
+from ..spec.limits import failure_text
 from ..output import Outputs
 from .plan import Task
 

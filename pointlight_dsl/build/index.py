@@ -64,7 +64,7 @@ def display_info(display: Any, source: Any) -> dict[str, Any]:
 
 def _written_dots(source: Any) -> list[dict[str, Any]]:
     try:
-        from ..parser import parse_document
+        from ..spec.parser import parse_document
 
         return list(parse_document(source).get("dot", []))
     except Exception:  # the index falls back to the IR's components

@@ -20,7 +20,7 @@ from typing import Any, Iterable
 import jsonschema
 
 from ..diagnostics import Diagnostic, SpecError, pointer
-from ..limits import Cap, read_regular
+from ..spec.limits import Cap, read_regular
 from ..output import Outputs
 from .plan import MANIFEST_FORMAT, MANIFEST_NAME
 
@@ -149,7 +149,7 @@ def text(spec_root: str, entries: Iterable[dict[str, Any]], specs: dict[str, Any
         "outputs": sorted(entries, key=lambda e: (e["spec"], e["backend"])),
         "specs": dict(sorted((specs or {}).items())),
     }
-    if designs:  # each design's conditions files (design_build.py)
+    if designs:  # each design's conditions files (design/build.py)
         data["designs"] = designs
     return json.dumps(data, indent=2, sort_keys=True, ensure_ascii=False) + "\n"
 

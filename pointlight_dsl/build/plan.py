@@ -21,8 +21,8 @@ from typing import Any, Sequence
 from .. import backends
 from .._version import __version__
 from ..diagnostics import Diagnostic, SpecError
-from ..limits import guarded
-from ..parser import SUFFIXES as SPEC_SUFFIXES
+from ..spec.limits import guarded
+from ..spec.parser import SUFFIXES as SPEC_SUFFIXES
 
 MANIFEST_NAME = "pldc-manifest.json"
 INDEX_NAME = "index.md"
@@ -129,7 +129,7 @@ def load(path: Path, rel: str | None = None) -> tuple[Any, Any, list[Diagnostic]
     With ``rel``, the source records the spec's path relative to the spec
     root, which is the same wherever the library is checked out or rebuilt.
     """
-    from .. import compiler
+    from ..compiler import document as compiler
 
     with guarded(str(path)):
         c = compiler.compile_file(path)
@@ -195,7 +195,7 @@ def backend_options(names: Sequence[str], args: dict[str, list[str]] | None = No
 
 def primary_path(rel_spec: str, display_name: str, backend: str) -> str:
     """Where a job's main output goes, relative to OUTDIR: beside its spec's folder."""
-    from ..design_build import output_folder  # a design's conditions go in a folder of their own
+    from ..design.build import output_folder  # a design's conditions go in a folder of their own
 
     return (Path(output_folder(rel_spec)) / f"{display_name}{backends.BACKENDS[backend].suffix}").as_posix()
 

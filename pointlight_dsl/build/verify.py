@@ -13,7 +13,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .. import backends, design_build
+from .. import backends
+from ..design import build as design_build
 from .._version import __version__
 from ..diagnostics import Diagnostic, SpecError
 from ..progress import Progress

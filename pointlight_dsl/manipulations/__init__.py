@@ -1,6 +1,6 @@
-"""Manipulations of figures and displays (design §7.4), seeded and cited.
+"""Manipulations of figures and displays (docs/format.md §7.4), seeded and cited.
 
-    dots, provenance = apply(calls, dots, context)
+    dots, provenance = compiler.manipulate.apply(calls, dots, context)
 
 ``calls`` is a spec's ``manipulations`` list (strings like
 ``"scramble(seed=7)"`` or tables ``{op = "scramble", seed = 7}``), applied in
@@ -13,62 +13,8 @@ index) documented in docs/manipulations.md.
 
 from __future__ import annotations
 
-from typing import Any
-
-from .. import ir
-from ..diagnostics import SpecError
-from .ops import Context
+from .context import Context
 from .registry import MANIPULATIONS, Manipulation, Param
 from .rng import place_of, uniform
 
-__all__ = ["MANIPULATIONS", "Context", "Manipulation", "Param", "apply", "check", "place_of", "uniform"]
-
-
-def check(calls: Any, at: tuple, file: str | None = None, check_tables: bool = True):
-    """The calls as (table, text) pairs, and every problem found in them (a list of Diagnostic)."""
-    from .calls import read_calls
-
-    return read_calls(calls, at, file, check_tables)
-
-
-def apply(
-    calls: Any, dots: tuple[ir.Dot, ...], context: Context, check_tables: bool = True
-) -> tuple[tuple[ir.Dot, ...], tuple[ir.Manipulation, ...]]:
-    """Apply a list of manipulations in order; SpecError lists every problem."""
-    from ..calls import angle_cycles
-    from . import ops
-    from .calls import read_calls
-
-    tables, errors = read_calls(calls, context.at, context.file, check_tables)
-    if errors:
-        raise SpecError(errors)
-    dots = tuple(dots)
-    records = []
-    for index, (table, _text) in enumerate(tables):
-        m = MANIPULATIONS[table["op"]]
-        place = place_of(context.owner, index)
-        kwargs: dict[str, Any] = {}
-        recorded: list[tuple[str, Any]] = []
-        for p in m.params:
-            value = table.get(p.name, p.default)
-            if p.kind == "angle":
-                recorded.append((p.name, angle_cycles(value) * 360.0))
-                value = angle_cycles(value)
-            elif p.kind == "region" and value is not None:
-                value = (float(value[0]), float(value[1]))
-                recorded.append((p.name, value))
-            elif p.kind in ("whole", "seed"):
-                value = int(value)
-                if p.kind == "whole":
-                    recorded.append((p.name, value))
-            elif value is not None:
-                recorded.append((p.name, float(value) if p.kind == "number" else value))
-            kwargs["dots_" if p.name == "dots" else p.name] = value
-        seed = kwargs.get("seed")
-        if m.random:
-            kwargs["place"] = place
-        if m.name == "lifetime":
-            kwargs["index"] = index
-        dots = getattr(ops, m.function)(dots, context, **kwargs)
-        records.append(ir.Manipulation(context.owner, m.name, place, tuple(recorded), seed))
-    return dots, tuple(records)
+__all__ = ["MANIPULATIONS", "Context", "Manipulation", "Param", "place_of", "uniform"]

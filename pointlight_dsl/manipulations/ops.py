@@ -1,4 +1,4 @@
-"""The manipulations themselves: pure functions of IR dots (design §7.4).
+"""The manipulations themselves: pure functions of IR dots (docs/format.md §7.4).
 
 Each takes the dots as they stand, a `Context` and its parameters, and
 returns new dots.  Every result is still a sum of sinusoids: a linear map of
@@ -12,47 +12,15 @@ from __future__ import annotations
 
 import cmath
 import math
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numpy as np
 
 from .. import ir
-from ..diagnostics import Diagnostic, SpecError, pointer
+from .context import Context
 from .rng import choice, uniform, uniforms
 
 Box = tuple[float, float, float, float]  # x0, y0, x1, y1
-
-
-@dataclass(frozen=True)
-class Context:
-    """Where a list of manipulations acts.
-
-    ``owner`` is the figure's name, or None for the display; ``at`` the path
-    of its ``manipulations`` list in the spec (for diagnostics); ``center``
-    the point about which linear maps act (field coordinates); ``segments``
-    pairs of IR dot names (the figure's, for lifetime).
-    """
-
-    owner: str | None
-    at: tuple
-    center: tuple[float, float]
-    frame_count: int
-    samples_per_cycle: float
-    field: tuple[float, float]
-    segments: tuple[tuple[str, str], ...] = ()
-    file: str | None = None
-
-    @property
-    def prefix(self) -> str:
-        return "" if self.owner is None else f"{self.owner}."
-
-    @property
-    def what(self) -> str:
-        return "the display" if self.owner is None else f"figure '{self.owner}'"
-
-    def error(self, index: int, message: str, hint: str | None = None, key: str | None = None) -> SpecError:
-        place = self.at + (index,) + ((key,) if key else ())
-        return SpecError(Diagnostic(message, file=self.file, pointer=pointer(place), hint=hint))
 
 
 Dots = tuple[ir.Dot, ...]

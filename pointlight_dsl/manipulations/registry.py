@@ -1,6 +1,6 @@
 """The manipulation registry: signature, ranges, defaults, documentation, citation.
 
-The JSON Schema's manipulation tables are generated from it (see schema.py),
+The JSON Schema's manipulation tables are generated from it (see spec/schema.py),
 as the macro tables are from the macro registry, and `pldc manipulations`
 lists it.  This module imports nothing heavy: the functions live in ops.py.
 """
@@ -114,7 +114,7 @@ MANIPULATIONS: dict[str, Manipulation] = {
             "Scaling about the centre: scale(s), or scale(sx, sy).",
             "form and timing (a uniform scale keeps shape)",
             "size and speed on the screen (an unequal scale changes proportions)",
-            "design §7.4 of pldc (a geometric transform, no single source)",
+            "docs/format.md §7.4 of pldc (a geometric transform, no single source)",
             "scale",
         ),
         Manipulation(
@@ -146,7 +146,7 @@ MANIPULATIONS: dict[str, Manipulation] = {
             "Each dot gets an independent uniform random time offset in [0, 1) cycle.",
             "every dot's path and mean position, and so the figure's layout on average",
             "the timing between dots: the limbs no longer move together",
-            "no single source: the temporal counterpart of spatial scrambling (design §7.4 of pldc). On how such perturbed "
+            "no single source: the temporal counterpart of spatial scrambling (docs/format.md §7.4 of pldc). On how such perturbed "
             "controls are made and what each keeps: Kim, J., Jung, E. L., Lee, S.-H., & Blake, R. (2015). A new technique for "
             "generating disordered point-light animations for the study of biological motion perception. Journal of Vision, "
             "15(11):13. doi:10.1167/15.11.13",

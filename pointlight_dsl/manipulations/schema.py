@@ -53,7 +53,7 @@ def manipulation_call() -> dict[str, Any]:
 
 def manipulations_list() -> dict[str, Any]:
     return {
-        "description": "Manipulations applied in order (design §7.4): strings such as 'scramble(seed=7)' or tables {op = 'scramble', seed = 7}.",
+        "description": "Manipulations applied in order (docs/format.md §7.4): strings such as 'scramble(seed=7)' or tables {op = 'scramble', seed = 7}.",
         "type": "array",
         "items": {"anyOf": [{"type": "string"}, {"$ref": "#/$defs/manipulation_call"}]},
     }

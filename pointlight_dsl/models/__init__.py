@@ -1,15 +1,15 @@
-"""The figure-model registry (design §7.1): walker and wheel.
+"""The figure-model registry (docs/format.md §7.1): walker and wheel.
 
 Each model has a signature (parameters in declared order, with ranges,
 defaults, documentation and the source of each default), its markers,
 segments, origin and citation, and a ``build`` that turns the parameters
 into 3D marker trajectories already written as sums of sinusoids
-(`Figure3D`).  Views, drift and placement are the compiler's (figures.py).
+(`Figure3D`).  Views, drift and placement are the compiler's (compiler/figures.py).
 
-Model coordinates (design §7.2): x forward (the direction of walking or
+Model coordinates (docs/format.md §7.2): x forward (the direction of walking or
 rolling), y up, z towards the viewer.  The build functions live in their
 own modules and are imported only when a model is used; the schema's model
-tables are generated from this registry (schema.py), so the two cannot
+tables are generated from this registry (spec/schema.py), so the two cannot
 disagree.
 """
 
@@ -23,7 +23,7 @@ from ..ir import Component
 
 Axis = tuple[Component, ...]
 
-# The walker's 13 markers in marker order (design §7.1).  Here, so that the
+# The walker's 13 markers in marker order (docs/format.md §7.1).  Here, so that the
 # registry lists them without importing the walker's kinematics, which use them.
 WALKER_MARKERS = (
     "head",

@@ -64,8 +64,8 @@ def spec_apparatus(path: str | Path) -> Apparatus | None:
     file's apparatus, so that ``apparatus="wheel.toml"`` works wherever an
     apparatus is taken.  A spec that does not parse raises its SpecError.
     """
-    from .. import apparatus as spec
-    from ..parser import parse_document, read_source
+    from ..spec import apparatus as spec
+    from ..spec.parser import parse_document, read_source
 
     found = spec.from_document(parse_document(read_source(path)))
     if found is None:

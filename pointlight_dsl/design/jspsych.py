@@ -1,0 +1,228 @@
+"""``pldc jspsych --out DIR [SPEC...]``: the jsPsych 8 plugin and an example experiment.
+
+Writes into DIR:
+
+- ``plugin-pointlight.js``: the plugin (``jsPsychPointlight``), the shared
+  evaluator pointlight.js followed by plugin.js: one file to load after
+  jsPsych.
+- ``stimuli.js``: the displays' IR objects (as ``pldc ir`` prints them) in
+  ``window.POINTLIGHT_STIMULI``, a script so that the page runs from file://
+  as well as from a server (a fetched .json would not load from file://).
+- ``index.html``: a timeline of one trial per display that records each
+  key press and shows the data at the end.
+- a design file among the SPECs gives every condition's display, and its
+  conditions (as conditions.json has them, with ``design``) become the
+  example's timeline, as ``--conditions`` would make them;
+- with ``--conditions conditions.json`` (a design's, docs/format.md §8: a list of
+  objects, each naming its display in ``name``): ``conditions.js`` holding
+  them in ``window.POINTLIGHT_CONDITIONS``, and the example's timeline runs
+  over them as timeline variables, each trial playing the display its row
+  names, the row's fields in the trial's data.
+
+Without SPECs the example plays three displays of the library (when pldc
+runs from a source checkout, where library/ is).  jsPsych itself is loaded
+from ``--jspsych`` (default: the unpkg CDN, jspsych 8.3.0; a local
+``node_modules/jspsych`` works offline).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from html import escape
+from pathlib import Path
+
+from .. import web
+from .._version import __version__
+from ..diagnostics import Diagnostic, SpecError, did_you_mean, pointer
+from ..ir import to_json
+from ..output import Outputs
+
+DEFAULT_JSPSYCH = "https://unpkg.com/jspsych@8.3.0"
+LIBRARY = Path(__file__).resolve().parent.parent.parent / "library"
+EXAMPLE_SPECS = ("shum-1981/circle.toml", "johansson-1973/three-dots.toml", "proffitt-cutting-1979/rim-and-hub.toml")
+FILES = ("plugin-pointlight.js", "stimuli.js", "index.html", "conditions.js")
+
+
+def add_arguments(parser: argparse.ArgumentParser, command: str) -> None:
+    parser.description = "Write the jsPsych 8 plugin (plugin-pointlight.js) and an example experiment (index.html) into DIR."
+    parser.add_argument(
+        "specs", nargs="*", metavar="SPEC",
+        help="displays for the example experiment, or design files (each condition a trial; default: three library displays)",
+    )
+    parser.add_argument("--out", required=True, metavar="DIR", help="folder to write into (made if missing)")
+    parser.add_argument(
+        "--jspsych",
+        default=DEFAULT_JSPSYCH,
+        metavar="BASE",
+        help=f"where the page loads jsPsych from: a URL or a path relative to DIR holding dist/ and css/ (default {DEFAULT_JSPSYCH})",
+    )
+    parser.add_argument(
+        "--conditions",
+        metavar="FILE",
+        help="a design's conditions.json: the example runs one trial per condition, playing the SPEC whose display its 'name' names",
+    )
+    parser.add_argument("--quiet", "-q", action="store_true", help="no warnings")
+
+
+def plugin_source() -> str:
+    """plugin-pointlight.js: the evaluator, then the plugin."""
+    plugin = web.script("plugin.js").replace("PLDC_VERSION", __version__)
+    return f"/* plugin-pointlight.js, written by pldc {__version__}: pointlight.js, then plugin.js */\n" + web.script("pointlight.js") + "\n" + plugin
+
+
+def stimuli_source(irs: list[dict]) -> str:
+    body = ",\n".join(web.js_json(x) for x in irs)
+    return f"/* IR of the example's displays, as pldc ir prints them (pldc {__version__}). */\nwindow.POINTLIGHT_STIMULI = [\n{body}\n];\n"
+
+
+def conditions_source(conditions: list[dict]) -> str:
+    body = ",\n".join(web.js_json(c) for c in conditions)
+    return f"/* A design's conditions (jsPsych timeline variables), written by pldc {__version__}. */\nwindow.POINTLIGHT_CONDITIONS = [\n{body}\n];\n"
+
+
+def read_conditions(path: str, names: list[str]) -> list[dict]:
+    """A conditions.json: a list of objects, each naming one of the displays."""
+    try:
+        data = json.loads(Path(path).read_bytes())
+    except OSError as e:
+        raise SpecError(Diagnostic(f"cannot read the conditions: {e.strerror or e}", file=path)) from None
+    except (ValueError, UnicodeDecodeError) as e:
+        raise SpecError(Diagnostic(f"not JSON: {e}", file=path)) from None
+    if not isinstance(data, list) or not data:
+        raise SpecError(Diagnostic("conditions must be a non-empty list of objects (a design's conditions.json)", file=path, pointer=""))
+    problems = []
+    for i, row in enumerate(data):
+        if not isinstance(row, dict):
+            problems.append(Diagnostic("a condition must be an object", file=path, pointer=pointer([i])))
+        elif not isinstance(row.get("name"), str):
+            problems.append(Diagnostic("a condition needs a 'name': the display it plays", file=path, pointer=pointer([i])))
+        elif row["name"] not in names:
+            problems.append(
+                Diagnostic(
+                    f"no display named '{row['name']}' among the specs given ({', '.join(names)})",
+                    file=path,
+                    pointer=pointer([i, "name"]),
+                    hint=did_you_mean(row["name"], names),
+                )
+            )
+    if problems:
+        raise SpecError(problems)
+    return data
+
+
+def example_page(jspsych_base: str, names: list[str], with_conditions: bool = False) -> str:
+    base = escape(jspsych_base.rstrip("/"), quote=True)
+    listed = ", ".join(escape(n) for n in names)
+    if with_conditions:
+        scripts = '<script src="stimuli.js"></script>\n<script src="conditions.js"></script>'
+        comment = f"Conditions of conditions.js, each playing its display ({listed}).  F or J answers."
+        timeline = """const byName = {};
+window.POINTLIGHT_STIMULI.forEach(function (s) { byName[s.display.name] = s; });
+const timeline = [{
+  timeline: [{
+    type: jsPsychPointlight,
+    stimulus: function () { return byName[jsPsych.evaluateTimelineVariable("name")]; },
+    choices: ["f", "j"],
+    trial_ends_after_stimulus: false,
+    prompt: "<p>F: one object &nbsp; J: separate dots</p>",
+    on_finish: function (data) {
+      const row = window.POINTLIGHT_CONDITIONS[jsPsych.evaluateTimelineVariable("index")];
+      Object.keys(row).forEach(function (k) { if (!(k in data)) data[k] = row[k]; });
+    },
+  }],
+  timeline_variables: window.POINTLIGHT_CONDITIONS.map(function (row, index) {
+    return Object.assign({ index: index }, row);
+  }),
+}];"""
+    else:
+        scripts = '<script src="stimuli.js"></script>'
+        comment = f"Displays: {listed}.  Each trial plays one display until F or J."
+        timeline = """const timeline = window.POINTLIGHT_STIMULI.map(function (stimulus) {
+  return {
+    type: jsPsychPointlight,
+    stimulus: stimulus,
+    choices: ["f", "j"],
+    trial_ends_after_stimulus: false,
+    prompt: "<p>F: one object &nbsp; J: separate dots</p>",
+    data: { display: stimulus.display.name },
+  };
+});"""
+    return f"""<!DOCTYPE html>
+<html lang="en">
+<head>
+<meta charset="utf-8">
+<title>pldc jsPsych example</title>
+<meta name="generator" content="pldc {escape(__version__)}">
+<script src="{base}/dist/index.browser.min.js"></script>
+<link rel="stylesheet" href="{base}/css/jspsych.css">
+<script src="plugin-pointlight.js"></script>
+{scripts}
+<style>body{{background:#000;color:#ccc}}</style>
+</head>
+<body>
+<!-- {comment} -->
+<script>
+const jsPsych = initJsPsych({{
+  on_finish: function () {{
+    document.body.innerHTML = "<pre id='pointlight-data'></pre>";
+    document.getElementById("pointlight-data").textContent = jsPsych.data.get().json(true);
+  }},
+}});
+{timeline}
+jsPsych.run(timeline);
+</script>
+</body>
+</html>
+"""
+
+
+def run(args: argparse.Namespace, command: str) -> int:
+    from ..compiler.document import compile_file
+    from .model import compile_condition, is_design_file, load_design
+
+    specs = list(args.specs)
+    if not specs:
+        if not LIBRARY.is_dir():
+            raise SpecError(
+                Diagnostic(
+                    "pldc jspsych: give the specs for the example experiment (the library is not beside this copy of pldc)",
+                    hint="e.g. pldc jspsych --out web library/shum-1981/circle.toml",
+                )
+            )
+        specs = [str(LIBRARY / s) for s in EXAMPLE_SPECS]
+    irs, names, design_rows = [], [], []
+    for spec in specs:
+        if is_design_file(spec):
+            # A design: every condition's display, and its rows as the conditions.
+            design = load_design(spec)
+            compiled = [compile_condition(design, c) for c in design.conditions]
+            displays = [display for display, _ in compiled]
+            warnings = [w for _, ws in compiled for w in ws]
+            design_rows += [dict(row, design=design.name) for row in design.rows()]
+        else:
+            one = compile_file(spec)
+            displays, warnings = [one.display], list(one.warnings)
+        if not args.quiet:
+            for d in warnings:
+                print(str(d), file=sys.stderr)
+        for display in displays:
+            irs.append(to_json(display))
+            names.append(display.name)
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise SpecError(Diagnostic("--out must be a folder", file=str(out)))
+    conditions = read_conditions(args.conditions, names) if args.conditions else (design_rows or None)
+    files = {
+        "plugin-pointlight.js": plugin_source(),
+        "stimuli.js": stimuli_source(irs),
+        "index.html": example_page(args.jspsych, names, with_conditions=conditions is not None),
+    }
+    if conditions is not None:
+        files["conditions.js"] = conditions_source(conditions)
+    with Outputs(out / FILES[0]) as outputs:
+        for name, text in files.items():
+            with outputs.open(out / name) as f:
+                f.write(text.encode("utf-8"))
+    return 0

@@ -1,0 +1,490 @@
+"""Designs: a factorial set of conditions over one base spec.
+
+A design file (``pointlight_design = 1``) names a ``base`` spec, relative to
+itself, and factors; each factor sets one place of the base document (a JSON
+pointer, RFC 6901) to each of its levels.  The factors are crossed in full,
+the last factor fastest, less the ``[[exclude]]`` combinations::
+
+    pointlight_design = 1
+    base = "walker.toml"
+    name = "walker-{orientation}-{facing}-s{seed}"
+
+    [[factor]]
+    name = "orientation"
+    path = "/figure/0/manipulations"
+    levels = [[], ["invert()"]]
+    labels = ["upright", "inverted"]
+
+Each condition is the base document with its levels set and its display
+named by the ``name`` template; it compiles as any spec does.  Every problem
+is a diagnostic naming the design file and the place in it (``/factor/2/
+levels/1``); a level that makes the base invalid carries the spec's own
+error and its place inside the base.  The pointers are resolved and set by
+``design_paths``.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import keyword
+import re
+import string
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from .paths import resolve, set_at, unescape
+from ..diagnostics import Diagnostic, SpecError, did_you_mean, pointer
+from ..spec.parser import Source, parse_document, read_source
+
+DESIGN_KEY = "pointlight_design"
+NAME_RE = re.compile(r"[a-z0-9][a-z0-9-]*")
+FACTOR_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+# Columns that conditions files already have; a factor cannot take one.
+FIXED_COLUMNS = ("condition", "name", "spec")
+TEMPLATE_FIELDS = ("index", "design")
+# Far beyond any experiment (2 x 4 x 30 is 240); a crossing past it is refused
+# before any condition is made, so a typo cannot fill the memory.
+MAX_CONDITIONS = 10_000
+
+
+def design_schema() -> dict[str, Any]:
+    """The JSON Schema of design files (schema/pointlight-design.schema.json)."""
+    from ..spec.apparatus import SCHEMA as APPARATUS
+
+    return {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "$id": "urn:pointlight-dsl:design:1",
+        "title": "pointlight_dsl design: a factorial set of conditions over one base spec",
+        "type": "object",
+        "required": [DESIGN_KEY, "base", "factor"],
+        "additionalProperties": False,
+        "properties": {
+            "$schema": {"type": "string", "description": "Path or URL of this schema, for editors (JSON designs)."},
+            DESIGN_KEY: {"const": 1, "description": "Design format version."},
+            "base": {"type": "string", "minLength": 1, "description": "The base spec, relative to this file."},
+            "name": {
+                "type": "string",
+                "description": "Template of each condition's display name over factor labels, {index} and {design}; default '{design}-{index}'.",
+            },
+            "title": {"type": "string"},
+            "description": {"type": "string"},
+            "apparatus": dict(APPARATUS, description="Set as every condition's [apparatus] (replacing the base's)."),
+            "factor": {
+                "type": "array",
+                "minItems": 1,
+                "description": "Crossed in full, the last factor fastest.",
+                "items": {
+                    "type": "object",
+                    "required": ["name", "path", "levels"],
+                    "additionalProperties": False,
+                    "properties": {
+                        "name": {"type": "string", "pattern": "^[A-Za-z_][A-Za-z0-9_]*$", "description": "An identifier: the conditions files' column."},
+                        "path": {"type": "string", "pattern": "^/", "description": "JSON pointer into the base document: /figure/0/view/azimuth."},
+                        "levels": {"type": "array", "minItems": 1, "description": "Values of any type set at path, one per level."},
+                        "labels": {"type": "array", "items": {"type": "string"}, "description": "One per level; default the level itself (numbers, strings) or its 1-based number."},
+                    },
+                },
+            },
+            "exclude": {
+                "type": "array",
+                "description": "Combinations left out: each table maps factor names to a label (or a list of labels).",
+                "items": {"type": "object", "minProperties": 1},
+            },
+        },
+    }
+
+
+def schema_text() -> str:
+    return json.dumps(design_schema(), indent=2, ensure_ascii=False) + "\n"
+
+
+# --------------------------------------------------------------------------
+# The model
+
+
+@dataclass(frozen=True)
+class Factor:
+    name: str
+    path: str  # JSON pointer into the base document
+    keys: tuple  # the pointer's parts: str for tables, int for lists
+    levels: tuple
+    labels: tuple[str, ...]
+
+
+@dataclass(frozen=True, eq=False)
+class Condition:
+    index: int  # 1-based, in crossing order after exclusion
+    name: str
+    levels: tuple[int, ...]  # each factor's level index
+    labels: tuple[tuple[str, str], ...]  # (factor, label)
+    document: dict  # the base document with the levels set
+
+    def spec_text(self, design: "Design") -> str:
+        """The condition as a plain TOML spec (compiles to the same IR)."""
+        import tomli_w
+
+        # The header names no index: adding a level elsewhere must not change
+        # this condition's bytes (a build rebuilds only what changed).
+        about = ", ".join(f"{f} = {lab}" for f, lab in self.labels)
+        head = f"# a condition of design {Path(design.path).name}: {about}\n"
+        return head + tomli_w.dumps(self.document, multiline_strings=True)
+
+
+@dataclass(frozen=True, eq=False)
+class Design:
+    path: str  # as the user gave it
+    name: str  # the file's stem
+    base_path: Path
+    base: dict
+    factors: tuple[Factor, ...]
+    conditions: tuple[Condition, ...]
+    title: str | None = None
+    description: str | None = None
+
+    def rows(self, columns: dict[str, list[str]] | None = None) -> list[dict[str, Any]]:
+        """One row per condition: condition, name, each factor's label, then ``columns``."""
+        columns = columns or {}
+        out = []
+        for i, c in enumerate(self.conditions):
+            row: dict[str, Any] = {"condition": c.index, "name": c.name}
+            row.update(dict(c.labels))
+            for col, values in columns.items():
+                row[col] = values[i]
+            out.append(row)
+        return out
+
+
+def is_design(doc: Any) -> bool:
+    return isinstance(doc, dict) and DESIGN_KEY in doc and "pointlight" not in doc
+
+
+def is_design_source(source: Source) -> bool:
+    """Whether a file's top key says it is a design (False if it does not parse)."""
+    try:
+        return is_design(parse_document(source))
+    except SpecError:
+        return False
+
+
+def is_design_file(path: str | Path) -> bool:
+    """Whether the file at ``path`` is a design (by its top key)."""
+    try:
+        return is_design_source(read_source(path))
+    except SpecError:
+        return False
+
+
+# --------------------------------------------------------------------------
+# Loading
+
+
+def load_design(path: str | Path, root: str | Path | None = None, compile_check: bool = True) -> Design:
+    """Read and check a design; every problem at once, as a SpecError.
+
+    ``root``: the library folder a build reads; a base outside it is refused.
+    ``compile_check``: compile every condition, so that a level that makes the
+    base invalid is found here (with its factor and the place in the base).
+    """
+    source = read_source(path)
+    return design_from_source(source, root, compile_check)
+
+
+def design_from_source(source: Source, root: str | Path | None = None, compile_check: bool = True) -> Design:
+    from ..spec.parser import check_finite, validate
+
+    file = source.path
+    doc = parse_document(source)
+    if DESIGN_KEY not in doc:
+        raise SpecError(Diagnostic(f"not a design: a design starts with `{DESIGN_KEY} = 1`", file=file, pointer=""))
+    if doc.get(DESIGN_KEY) != 1:
+        raise SpecError(Diagnostic(f"unsupported design version {doc.get(DESIGN_KEY)!r}: this pldc reads `{DESIGN_KEY} = 1`", file=file, pointer=f"/{DESIGN_KEY}"))
+    errors = check_finite(doc, file) + validate(doc, file, design_schema())
+    errors = [_design_words(d) for d in errors]
+    if errors:
+        raise SpecError(errors)
+
+    base_path = _base_path(file, doc["base"], root)
+    base = _read_base(base_path, file)
+    stem = Path(file).stem
+    factors = _factors(doc, base, file)
+    template = doc.get("name", "{design}-{index}")
+    _check_template(template, factors, file)
+    combos = _crossing(doc, factors, file)
+    conditions = _conditions(doc, base, factors, combos, template, stem, file)
+    design = Design(file, stem, base_path, base, factors, conditions, doc.get("title"), doc.get("description"))
+    if compile_check:
+        check_conditions(design)
+    return design
+
+
+def _design_words(d: Diagnostic) -> Diagnostic:
+    from dataclasses import replace
+
+    if re.fullmatch(r"/factor/\d+/levels", d.pointer or "") and d.message.startswith("needs at least"):
+        return replace(d, message="a factor needs at least one level")
+    if re.fullmatch(r"/factor/\d+/name", d.pointer or "") and "is not valid here" in d.message:
+        return replace(d, message=d.message.split(" is not valid here")[0] + " is not a factor name: letters, digits and '_', not starting with a digit (orientation, seed_1)")
+    return d
+
+
+def _base_path(file: str, base: str, root: str | Path | None) -> Path:
+    path = (Path(file).parent / base)
+    if root is not None:
+        inside = Path(root).resolve()
+        if not path.resolve().is_relative_to(inside):
+            raise SpecError(
+                Diagnostic(f"base '{base}' is outside the library folder '{root}'", file=file, pointer="/base", hint="put the base spec in the library")
+            )
+    return path
+
+
+def _read_base(path: Path, file: str) -> dict:
+    try:
+        source = read_source(path)
+        doc = parse_document(source)
+    except SpecError as e:
+        inner = "; ".join(str(d).replace(": error: ", ": ", 1) for d in e.diagnostics)
+        raise SpecError(Diagnostic(f"cannot use the base: {inner}", file=file, pointer="/base")) from None
+    if is_design(doc):
+        raise SpecError(Diagnostic(f"base '{path}' is itself a design; a base must be a spec", file=file, pointer="/base"))
+    return doc
+
+
+def _factors(doc: dict, base: dict, file: str) -> tuple[Factor, ...]:
+    errors: list[Diagnostic] = []
+    factors: list[Factor] = []
+    seen: dict[str, int] = {}
+    reserved = _reserved_columns()
+    for k, f in enumerate(doc["factor"]):
+        at = ("factor", k)
+
+        def err(message: str, *place: Any, hint: str | None = None) -> None:
+            errors.append(Diagnostic(message, file=file, pointer=pointer(at + place), hint=hint))
+
+        name = f["name"]
+        if not FACTOR_RE.fullmatch(name) or keyword.iskeyword(name):
+            err(f"{name!r} is not a factor name: letters, digits and '_', not starting with a digit, not a Python keyword", "name")
+        elif name in seen:
+            err(f"factor name '{name}' is already used by /factor/{seen[name]}", "name", hint="factor names must be unique")
+        elif name in reserved:
+            which = f"backend '{name}' has a column" if name not in FIXED_COLUMNS else f"{', '.join(FIXED_COLUMNS)} are columns"
+            err(f"factor name '{name}' is taken: in the conditions files {which} already", "name", hint="choose another name")
+        seen.setdefault(name, k)
+        keys, problem = resolve(base, f["path"])
+        if keys == ("display", "name"):
+            problem = ("the display's name is the condition's name: set it with the design's name template", None)
+        if problem:
+            message, hint = problem
+            err(message, "path", hint=hint)
+        labels = f.get("labels")
+        if labels is None:
+            labels = [_default_label(v, j) for j, v in enumerate(f["levels"])]
+        elif len(labels) != len(f["levels"]):
+            err(f"{len(labels)} labels for {len(f['levels'])} levels: give one label per level", "labels")
+        for j, lab in enumerate(labels):
+            if not lab or any(ord(ch) < 32 or ord(ch) == 127 for ch in lab) or lab != lab.strip():
+                err(f"label {lab!r} must be non-empty text without control characters or surrounding spaces", "labels", j)
+        firsts: dict[str, int] = {}
+        for j, lab in enumerate(labels):
+            if lab in firsts:
+                place = ("labels", j) if "labels" in f else ("levels", j)
+                err(f"levels {firsts[lab]} and {j} have the same label '{lab}'", *place, hint="give the factor distinct labels")
+            firsts.setdefault(lab, j)
+        factors.append(Factor(name, f["path"], keys or (), tuple(f["levels"]), tuple(labels)))
+    # Two factors setting the same place (or one inside the other) would
+    # depend on their order: refuse.
+    for a in range(len(factors)):
+        for b in range(a + 1, len(factors)):
+            pa, pb = factors[a].keys, factors[b].keys
+            if pa and pb and (pa[: len(pb)] == pb or pb[: len(pa)] == pa):
+                errors.append(
+                    Diagnostic(f"path {factors[b].path} overlaps /factor/{a} ({factors[a].path}): two factors would set one place", file=file, pointer=f"/factor/{b}/path")
+                )
+    if errors:
+        raise SpecError(errors)
+    return tuple(factors)
+
+
+def _reserved_columns() -> tuple[str, ...]:
+    from .. import backends
+
+    return FIXED_COLUMNS + tuple(backends.BACKENDS)
+
+
+def _default_label(value: Any, j: int) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        return str(int(value)) if value.is_integer() else repr(value)
+    if isinstance(value, str):
+        return value
+    return str(j + 1)  # a list or a table: its number
+
+
+def _check_template(template: str, factors: tuple[Factor, ...], file: str) -> None:
+    names = [f.name for f in factors] + list(TEMPLATE_FIELDS)
+    try:
+        parsed = list(string.Formatter().parse(template))
+    except ValueError as e:
+        raise SpecError(Diagnostic(f"name template {template!r}: {e} (write {{factor}} for a label, {{{{ for a brace)", file=file, pointer="/name")) from None
+    errors = []
+    for _, field, spec, conversion in parsed:
+        if field is None:
+            continue
+        if spec or conversion:
+            errors.append(Diagnostic(f"name template {template!r}: write {{{field}}} alone, without a format or conversion", file=file, pointer="/name"))
+        elif field not in names:
+            errors.append(
+                Diagnostic(
+                    f"name template {template!r} has an unknown field {{{field}}} (fields: {', '.join(names)})",
+                    file=file,
+                    pointer="/name",
+                    hint=did_you_mean(field, names),
+                )
+            )
+    if errors:
+        raise SpecError(errors)
+
+
+def _crossing(doc: dict, factors: tuple[Factor, ...], file: str) -> list[tuple[int, ...]]:
+    """Level indices of every condition: full crossing, last factor fastest, less exclusions."""
+    total = 1
+    for f in factors:
+        total *= len(f.levels)
+    if total > MAX_CONDITIONS:
+        sizes = " x ".join(str(len(f.levels)) for f in factors)
+        raise SpecError(Diagnostic(f"{sizes} = {total:,} conditions is over the limit of {MAX_CONDITIONS:,}", file=file, pointer="/factor", hint="split the design into several files"))
+    combos: list[tuple[int, ...]] = [()]
+    for f in factors:
+        combos = [c + (j,) for c in combos for j in range(len(f.levels))]
+    by_name = {f.name: (k, f) for k, f in enumerate(factors)}
+    rules, errors = [], []
+    for e, table in enumerate(doc.get("exclude", [])):
+        rule = {}
+        for key, wanted in table.items():
+            place = pointer(("exclude", e, key))
+            if key not in by_name:
+                errors.append(Diagnostic(f"exclude names no factor '{key}' (factors: {', '.join(by_name)})", file=file, pointer=place, hint=did_you_mean(key, by_name)))
+                continue
+            k, f = by_name[key]
+            picks = set()
+            for w in wanted if isinstance(wanted, list) else [wanted]:
+                found = [j for j, lab in enumerate(f.labels) if lab == w or (not isinstance(w, str) and f.levels[j] == w and type(f.levels[j]) is type(w))]
+                if not found:
+                    errors.append(
+                        Diagnostic(f"factor '{key}' has no level {w!r} (labels: {', '.join(f.labels)})", file=file, pointer=place, hint=did_you_mean(str(w), f.labels))
+                    )
+                picks.update(found)
+            rule[k] = picks
+        rules.append(rule)
+    if errors:
+        raise SpecError(errors)
+    kept = [c for c in combos if not any(all(c[k] in picks for k, picks in rule.items()) for rule in rules)]
+    if not kept:
+        raise SpecError(Diagnostic(f"the exclusions leave none of the {len(combos)} conditions", file=file, pointer="/exclude"))
+    return kept
+
+
+def _conditions(doc, base, factors, combos, template, stem, file) -> tuple[Condition, ...]:
+    width = len(str(len(combos)))
+    apparatus = doc.get("apparatus")
+    out, errors, names = [], [], {}
+    for i, combo in enumerate(combos, start=1):
+        labels = tuple((f.name, f.labels[j]) for f, j in zip(factors, combo))
+        fields = dict(labels, index=str(i).zfill(width), design=stem)
+        name = template.format(**fields)
+        where = f"condition {i} ({', '.join(f'{k} = {v}' for k, v in labels)})"
+        if not NAME_RE.fullmatch(name):
+            errors.append(
+                Diagnostic(
+                    f"{where} is named {name!r}, not a display name: lower-case letters, digits and dashes",
+                    file=file,
+                    pointer="/name" if "name" in doc else "",
+                    hint="give the factors labels that make names" if "name" in doc else "give a name template: name = \"...-{factor}\"",
+                )
+            )
+            continue
+        if name in names:
+            errors.append(
+                Diagnostic(
+                    f"{where} has the name '{name}' of condition {names[name]}",
+                    file=file,
+                    pointer="/name" if "name" in doc else "",
+                    hint="put every factor in the name template",
+                )
+            )
+            continue
+        names[name] = i
+        cond_doc = copy.deepcopy(base)
+        for f, j in zip(factors, combo):
+            set_at(cond_doc, f.keys, f.levels[j])
+        if apparatus is not None:
+            cond_doc["apparatus"] = copy.deepcopy(apparatus)
+        if isinstance(cond_doc.get("display"), dict):
+            cond_doc["display"]["name"] = name
+        out.append(Condition(i, name, combo, labels, cond_doc))
+    if errors:
+        raise SpecError(errors[:20] + ([Diagnostic(f"... and {len(errors) - 20} more", file=file)] if len(errors) > 20 else []))
+    return tuple(out)
+
+
+# --------------------------------------------------------------------------
+# Compiling the conditions
+
+
+def compile_condition(design: Design, condition: Condition, max_samples: int | None = None):
+    """(display, warnings) of one condition, as compiling its expanded spec gives."""
+    from ..compiler.document import compile_document
+
+    return compile_document(copy.deepcopy(condition.document), str(design.base_path), max_samples)
+
+
+def check_conditions(design: Design, max_samples: int | None = None) -> list:
+    """Compile every condition; a SpecError naming each bad level once.
+
+    Returns each condition's (display, warnings).
+    """
+    compiled, found = [], {}
+    for c in design.conditions:
+        try:
+            compiled.append(compile_condition(design, c, max_samples))
+        except SpecError as e:
+            for d in e.diagnostics:
+                place = responsible(design, c, d.pointer)
+                key = (place, str(d))
+                if key in found:
+                    found[key][1] += 1
+                else:
+                    found[key] = [(c, d), 1]
+    if found:
+        errors = []
+        for (place, _), ((c, d), count) in found.items():
+            inner = str(d).split(": error: ", 1)
+            text = inner[1] if len(inner) == 2 else str(d)
+            where = f"{d.file or design.base_path}:{d.pointer}" if d.pointer is not None else str(d.file or design.base_path)
+            text = text.rsplit("; ", 1)[0] if d.hint and text.endswith(d.hint) else text
+            others = f" (and {count - 1} other condition{'s' * (count != 2)})" if count > 1 else ""
+            what = "makes the base invalid" if place != "/base" else "the base is invalid"
+            errors.append(
+                Diagnostic(f"condition '{c.name}'{others}: {what}: {where}: {text}", file=design.path, pointer=place, hint=d.hint)
+            )
+        raise SpecError(errors)
+    return compiled
+
+
+def responsible(design: Design, condition: Condition, inner: str | None) -> str:
+    """The design's place to blame for an error at ``inner`` in the base."""
+    inner_keys = tuple(unescape(p) for p in inner[1:].split("/")) if inner else None
+    for k, (f, j) in enumerate(zip(design.factors, condition.levels)):
+        fk = tuple(str(x) for x in f.keys)
+        if inner_keys is not None and (inner_keys[: len(fk)] == fk or fk[: len(inner_keys)] == inner_keys):
+            return f"/factor/{k}/levels/{j}"
+    return "/base"
+
+
+if __name__ == "__main__":
+    print(schema_text(), end="")

@@ -1,0 +1,30 @@
+"""Recorded motion to a spec of sinusoids (`pldc fit`).
+
+The stages, each importing only those before it: recordings/ reads CSV, C3D
+and BVH; basis.py is the least-squares model (mean + drift + K harmonics of
+one period); period.py finds the period; solve.py fits and chooses K; spec.py
+writes the fitted spec; plot.py its figure; cli.py the command.
+
+The maths works on plain arrays and is public here: ``fit.fit``,
+``fit.find_period``, ``fit.times``, ... (``solve`` is the module, not basis.solve; imported when first asked for, so that
+``import pointlight_dsl`` stays free of numpy).
+"""
+
+from __future__ import annotations
+
+import importlib
+
+_PUBLIC = {
+    "basis": ("times", "design", "rss", "trend_residual", "trend_rss", "explained_share", "DEFAULT_HARMONICS", "MIN_CYCLES"),
+    "period": ("PeriodSearch", "find_period", "harmonic_score", "search_columns", "spectrum"),
+    "solve": ("Fit", "fit", "nyquist_harmonics", "rms_curve", "suggest_window", "MAX_HARMONICS", "PERIODIC_EXPLAINED"),
+}
+_WHERE = {name: module for module, names in _PUBLIC.items() for name in names}
+__all__ = sorted(_WHERE)
+
+
+def __getattr__(name: str):
+    module = _WHERE.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    return getattr(importlib.import_module(f"{__name__}.{module}"), name)
