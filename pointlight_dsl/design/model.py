@@ -26,7 +26,6 @@ error and its place inside the base.  The pointers are resolved and set by
 from __future__ import annotations
 
 import copy
-import json
 import keyword
 import re
 import string
@@ -34,11 +33,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .paths import resolve, set_at, unescape
+from .schema import DESIGN_KEY, design_schema, schema_text  # noqa: F401  (schema_text: the model's public name)
+from .paths import inside as _inside, level_places as _level_places, place as _place, set_at, unescape
 from ..diagnostics import Diagnostic, SpecError, did_you_mean, pointer
 from ..spec.parser import Source, parse_document, read_source
 
-DESIGN_KEY = "pointlight_design"
 NAME_RE = re.compile(r"[a-z0-9][a-z0-9-]*")
 FACTOR_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 # Columns that conditions files already have; a factor cannot take one.
@@ -49,57 +48,6 @@ TEMPLATE_FIELDS = ("index", "design")
 MAX_CONDITIONS = 10_000
 
 
-def design_schema() -> dict[str, Any]:
-    """The JSON Schema of design files (schema/pointlight-design.schema.json)."""
-    from ..spec.apparatus import SCHEMA as APPARATUS
-
-    return {
-        "$schema": "https://json-schema.org/draft/2020-12/schema",
-        "$id": "urn:pointlight-dsl:design:1",
-        "title": "pointlight_dsl design: a factorial set of conditions over one base spec",
-        "type": "object",
-        "required": [DESIGN_KEY, "base", "factor"],
-        "additionalProperties": False,
-        "properties": {
-            "$schema": {"type": "string", "description": "Path or URL of this schema, for editors (JSON designs)."},
-            DESIGN_KEY: {"const": 1, "description": "Design format version."},
-            "base": {"type": "string", "minLength": 1, "description": "The base spec, relative to this file."},
-            "name": {
-                "type": "string",
-                "description": "Template of each condition's display name over factor labels, {index} and {design}; default '{design}-{index}'.",
-            },
-            "title": {"type": "string"},
-            "description": {"type": "string"},
-            "apparatus": dict(APPARATUS, description="Set as every condition's [apparatus] (replacing the base's)."),
-            "factor": {
-                "type": "array",
-                "minItems": 1,
-                "description": "Crossed in full, the last factor fastest.",
-                "items": {
-                    "type": "object",
-                    "required": ["name", "path", "levels"],
-                    "additionalProperties": False,
-                    "properties": {
-                        "name": {"type": "string", "pattern": "^[A-Za-z_][A-Za-z0-9_]*$", "description": "An identifier: the conditions files' column."},
-                        "path": {"type": "string", "pattern": "^/", "description": "JSON pointer into the base document: /figure/0/view/azimuth."},
-                        "levels": {"type": "array", "minItems": 1, "description": "Values of any type set at path, one per level."},
-                        "labels": {"type": "array", "items": {"type": "string"}, "description": "One per level; default the level itself (numbers, strings) or its 1-based number."},
-                    },
-                },
-            },
-            "exclude": {
-                "type": "array",
-                "description": "Combinations left out: each table maps factor names to a label (or a list of labels).",
-                "items": {"type": "object", "minProperties": 1},
-            },
-        },
-    }
-
-
-def schema_text() -> str:
-    return json.dumps(design_schema(), indent=2, ensure_ascii=False) + "\n"
-
-
 # --------------------------------------------------------------------------
 # The model
 
@@ -107,10 +55,21 @@ def schema_text() -> str:
 @dataclass(frozen=True)
 class Factor:
     name: str
-    path: str  # JSON pointer into the base document
-    keys: tuple  # the pointer's parts: str for tables, int for lists
-    levels: tuple
+    path: str | None  # JSON pointer into the base document; None: each level is a table of places
+    keys: tuple  # the pointer's parts: str for tables, int for lists (() without a path)
+    levels: tuple  # as written
     labels: tuple[str, ...]
+    places: tuple[tuple[str, tuple], ...] = ()  # (pointer, keys) that every level sets
+
+    def settings(self, j: int) -> list[tuple[tuple, Any]]:
+        """(keys, value) of every place level ``j`` sets."""
+        if self.path is not None:
+            return [(self.keys, self.levels[j])]
+        return [(keys, self.levels[j][p]) for p, keys in self.places]
+
+    @property
+    def pointers(self) -> tuple[str, ...]:
+        return tuple(p for p, _ in self.places)
 
 
 @dataclass(frozen=True, eq=False)
@@ -272,12 +231,14 @@ def _factors(doc: dict, base: dict, file: str) -> tuple[Factor, ...]:
             which = f"backend '{name}' has a column" if name not in FIXED_COLUMNS else f"{', '.join(FIXED_COLUMNS)} are columns"
             err(f"factor name '{name}' is taken: in the conditions files {which} already", "name", hint="choose another name")
         seen.setdefault(name, k)
-        keys, problem = resolve(base, f["path"])
-        if keys == ("display", "name"):
-            problem = ("the display's name is the condition's name: set it with the design's name template", None)
-        if problem:
-            message, hint = problem
-            err(message, "path", hint=hint)
+        if "path" in f:
+            keys, problem = _place(base, f["path"])
+            if problem:
+                message, hint = problem
+                err(message, "path", hint=hint)
+            places = ((f["path"], keys or ()),)
+        else:
+            keys, places = None, _level_places(f["levels"], base, err)
         labels = f.get("labels")
         if labels is None:
             labels = [_default_label(v, j) for j, v in enumerate(f["levels"])]
@@ -292,16 +253,18 @@ def _factors(doc: dict, base: dict, file: str) -> tuple[Factor, ...]:
                 place = ("labels", j) if "labels" in f else ("levels", j)
                 err(f"levels {firsts[lab]} and {j} have the same label '{lab}'", *place, hint="give the factor distinct labels")
             firsts.setdefault(lab, j)
-        factors.append(Factor(name, f["path"], keys or (), tuple(f["levels"]), tuple(labels)))
+        factors.append(Factor(name, f.get("path"), keys or (), tuple(f["levels"]), tuple(labels), places))
     # Two factors setting the same place (or one inside the other) would
     # depend on their order: refuse.
     for a in range(len(factors)):
         for b in range(a + 1, len(factors)):
-            pa, pb = factors[a].keys, factors[b].keys
-            if pa and pb and (pa[: len(pb)] == pb or pb[: len(pa)] == pa):
-                errors.append(
-                    Diagnostic(f"path {factors[b].path} overlaps /factor/{a} ({factors[a].path}): two factors would set one place", file=file, pointer=f"/factor/{b}/path")
-                )
+            clash = next(((p, q) for p, pk in factors[a].places for q, qk in factors[b].places if _inside(pk, qk)), None)
+            if clash:
+                p, q = clash
+                what = "path" if factors[b].path is not None else "place"
+                where = f"/factor/{b}/path" if factors[b].path is not None else f"/factor/{b}/levels"
+                also = f" ({p})" if factors[a].path is not None else f" (which sets {p})"
+                errors.append(Diagnostic(f"{what} {q} overlaps /factor/{a}{also}: two factors would set one place", file=file, pointer=where))
     if errors:
         raise SpecError(errors)
     return tuple(factors)
@@ -421,7 +384,8 @@ def _conditions(doc, base, factors, combos, template, stem, file) -> tuple[Condi
         names[name] = i
         cond_doc = copy.deepcopy(base)
         for f, j in zip(factors, combo):
-            set_at(cond_doc, f.keys, f.levels[j])
+            for keys, value in f.settings(j):
+                set_at(cond_doc, keys, value)
         if apparatus is not None:
             cond_doc["apparatus"] = copy.deepcopy(apparatus)
         if isinstance(cond_doc.get("display"), dict):
@@ -480,9 +444,10 @@ def responsible(design: Design, condition: Condition, inner: str | None) -> str:
     """The design's place to blame for an error at ``inner`` in the base."""
     inner_keys = tuple(unescape(p) for p in inner[1:].split("/")) if inner else None
     for k, (f, j) in enumerate(zip(design.factors, condition.levels)):
-        fk = tuple(str(x) for x in f.keys)
-        if inner_keys is not None and (inner_keys[: len(fk)] == fk or fk[: len(inner_keys)] == inner_keys):
-            return f"/factor/{k}/levels/{j}"
+        for p, keys in f.places:
+            fk = tuple(str(x) for x in keys)
+            if inner_keys is not None and (inner_keys[: len(fk)] == fk or fk[: len(inner_keys)] == inner_keys):
+                return f"/factor/{k}/levels/{j}" + ("" if f.path is not None else "/" + p.replace("~", "~0").replace("/", "~1"))
     return "/base"
 
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import copy
 import re
-from typing import Any
+from typing import Any, Callable
 
 from ..diagnostics import did_you_mean
 
@@ -65,6 +65,76 @@ def _what(value: Any) -> str:
     if isinstance(value, (int, float)):
         return f"the number {value!r}"
     return "null"
+
+
+def inside(a: tuple, b: tuple) -> bool:
+    """Whether two places are one, or one inside the other."""
+    return bool(a) and bool(b) and (a[: len(b)] == b or b[: len(a)] == a)
+
+
+def place(base: dict, path: str) -> tuple[tuple | None, tuple[str, str | None] | None]:
+    keys, problem = resolve(base, path)
+    if keys == ("display", "name"):
+        problem = ("the display's name is the condition's name: set it with the design's name template", None)
+    return keys, problem
+
+
+def level_places(levels: list, base: dict, err: Callable[..., None]) -> tuple[tuple[str, tuple], ...]:
+    """The places a factor without a path sets: each level a table of pointer -> value.
+
+    Every level must set the same places (else a condition would keep the
+    base's value where its neighbour changes it), each once.
+    """
+    places: dict[str, tuple] = {}
+    first: list[str] | None = None
+    for j, level in enumerate(levels):
+        if not isinstance(level, dict) or not level:
+            err(
+                f"without a path, a level is a table of places, JSON pointer -> value ({{\"/dot/0/motion\" = \"circle(r=5)\", ...}}); got {_kind(level)}",
+                "levels",
+                j,
+                hint="give the factor a path, or write each level as a table of the places it sets",
+            )
+            continue
+        mine: list[tuple[str, tuple]] = []
+        for p in level:
+            if not p.startswith("/"):
+                err(f"level key {p!r} is not a JSON pointer into the base (a place starts with /, like /dot/0/motion)", "levels", j, p)
+                continue
+            keys, problem = place(base, p)
+            if problem:
+                message, hint = problem
+                err(f"place {p}: {message}", "levels", j, p, hint=hint)
+                continue
+            for q, qk in mine:
+                if inside(keys, qk):
+                    err(f"level {j} sets {q} and {p}, {'one place' if keys == qk else 'one inside the other'}: a level sets each place once", "levels", j, p)
+            mine.append((p, keys))
+            places.setdefault(p, keys)
+        if first is None:
+            first = list(level)
+        else:
+            missing = [p for p in first if p not in level]
+            extra = [p for p in level if p not in first]
+            if missing or extra:
+                text = "; ".join(x for x in [
+                    f"does not set {', '.join(missing)}" if missing else "",
+                    f"sets {', '.join(extra)}, which level 0 does not" if extra else "",
+                ] if x)
+                err(f"level {j} {text}: every level of a factor sets the same places", "levels", j, hint=f"set {', '.join(first)} in every level")
+    return tuple(places.items())
+
+
+def _kind(value: Any) -> str:
+    if isinstance(value, dict):
+        return "an empty table"
+    if isinstance(value, list):
+        return "a list"
+    if isinstance(value, str):
+        return f"the string {value!r}"
+    if isinstance(value, bool):
+        return str(value).lower()
+    return f"the number {value!r}"
 
 
 def set_at(doc: Any, keys: tuple, value: Any) -> None:

@@ -15,6 +15,7 @@ from typing import Any
 
 from .units import LENGTH_PATTERN, is_length_param
 from .apparatus import SCHEMA as APPARATUS_SCHEMA
+from .invariants import schema as invariant_schema
 from .macros import MACROS, Param
 from ..manipulations.schema import manipulation_call, manipulations_list
 from ..models import MODELS, ModelParam
@@ -266,6 +267,7 @@ def build_schema() -> dict[str, Any]:
             "dot": {"type": "array", "minItems": 1, "maxItems": MAX_ITEMS, "items": {"$ref": "#/$defs/dot"}},
             "figure": {"type": "array", "minItems": 1, "maxItems": MAX_ITEMS, "items": {"$ref": "#/$defs/figure"}},
             "apparatus": APPARATUS_SCHEMA,
+            "invariant": {"type": "array", "maxItems": MAX_ITEMS, "items": invariant_schema(), "description": "What the display promises (docs/format.md §8); checked by the library's tests, ignored by the compiler."},
         },
         "$defs": {
             "display": {
