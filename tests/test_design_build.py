@@ -63,10 +63,12 @@ def test_every_condition_is_built_beside_its_conditions_files(lib, tmp_path):
     folder = out / "exp" / "wheel-set"
     assert sorted(report.built) == sorted([f"exp/wheel{s}" for s in (".csv", ".svg")] + [f"exp/wheel-set/{n}{s}" for n in NAMES for s in (".csv", ".svg")])
     header = (folder / "conditions.csv").read_text().splitlines()[0]
-    assert header == "condition,name,radius,speed,csv,svg"
+    assert header == "condition,name,title,radius,speed,csv,svg"
     rows = json.loads((folder / "conditions.json").read_text())
     assert [r["name"] for r in rows] == NAMES
-    assert rows[0] == {"condition": 1, "name": "wheel-s-10", "radius": "s", "speed": "10", "csv": "wheel-s-10.csv", "svg": "wheel-s-10.svg"}
+    title = rows[0]["title"]
+    assert title.endswith(": radius s, speed 10")
+    assert rows[0] == {"condition": 1, "name": "wheel-s-10", "title": title, "radius": "s", "speed": "10", "csv": "wheel-s-10.csv", "svg": "wheel-s-10.svg"}
     for r in rows:
         assert (folder / r["csv"]).is_file() and (folder / r["svg"]).is_file()
 

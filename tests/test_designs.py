@@ -87,6 +87,11 @@ def test_expanded_specs_compile_to_the_hand_edited_base(tmp_path, pldc):
                 by_hand["display"]["samples_per_cycle"] = speed
                 by_hand["display"]["frame_rate"] = rate
                 by_hand["display"]["name"] = name = f"c-{'sml'[i]}-{speed}-{rate}"
+                # Each condition says what it is, by its levels (the base's words fit one at most).
+                by_hand["display"]["title"] = f"{base['display']['title']}: radius {'sml'[i]}, speed {speed}, rate {rate}"
+                by_hand["display"]["description"] = (
+                    f"A condition of the design d (d): radius = {'sml'[i]}, speed = {speed}, rate = {rate}."
+                )
                 by_hand["apparatus"] = {"distance_cm": 57, "field_width_cm": 32}
                 expected, _ = compiler.compile_document(by_hand)
                 assert compiler.load(out / f"{name}.toml") == expected
@@ -102,7 +107,8 @@ def test_conditions_csv_reads_in_psychopy(tmp_path, pldc):
     d = load_design(tmp_path / "d.toml")
     assert len(rows) == len(d.conditions) == 12
     for row, c in zip(rows, d.conditions):
-        assert set(row) == {"condition", "name", "radius", "speed", "rate", "spec"}
+        assert set(row) == {"condition", "name", "title", "radius", "speed", "rate", "spec"}
+        assert row["title"] == c.title and row["title"].endswith(", ".join(f"{f} {lab}" for f, lab in c.labels))
         assert row["condition"] == c.index and row["name"] == c.name
         # PsychoPy reads numeric labels as numbers.
         assert [str(row[f]) for f in ("radius", "speed", "rate")] == [lab for _, lab in c.labels]
@@ -118,7 +124,7 @@ def test_conditions_json_are_timeline_variables(tmp_path, pldc):
         table = list(csv.DictReader(f))
     assert len(rows) == 12
     for row, line in zip(rows, table):
-        assert list(row) == ["condition", "name", "radius", "speed", "rate", "spec"]
+        assert list(row) == ["condition", "name", "title", "radius", "speed", "rate", "spec"]
         assert isinstance(row["condition"], int)
         assert {k: str(v) for k, v in row.items()} == line
         assert (out / row["spec"]).is_file()

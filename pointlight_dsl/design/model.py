@@ -41,7 +41,7 @@ from ..spec.parser import Source, parse_document, read_source
 NAME_RE = re.compile(r"[a-z0-9][a-z0-9-]*")
 FACTOR_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 # Columns that conditions files already have; a factor cannot take one.
-FIXED_COLUMNS = ("condition", "name", "spec")
+FIXED_COLUMNS = ("condition", "name", "title", "spec")
 TEMPLATE_FIELDS = ("index", "design")
 # Far beyond any experiment (2 x 4 x 30 is 240); a crossing past it is refused
 # before any condition is made, so a typo cannot fill the memory.
@@ -79,6 +79,8 @@ class Condition:
     levels: tuple[int, ...]  # each factor's level index
     labels: tuple[tuple[str, str], ...]  # (factor, label)
     document: dict  # the base document with the levels set
+    title: str = ""  # the base's title and the levels: "A walker ...: orientation inverted, facing left, seed 3"
+    description: str = ""
 
     def spec_text(self, design: "Design") -> str:
         """The condition as a plain TOML spec (compiles to the same IR)."""
@@ -107,7 +109,7 @@ class Design:
         columns = columns or {}
         out = []
         for i, c in enumerate(self.conditions):
-            row: dict[str, Any] = {"condition": c.index, "name": c.name}
+            row: dict[str, Any] = {"condition": c.index, "name": c.name, "title": c.title}
             row.update(dict(c.labels))
             for col, values in columns.items():
                 row[col] = values[i]
@@ -352,6 +354,22 @@ def _crossing(doc: dict, factors: tuple[Factor, ...], file: str) -> list[tuple[i
     return kept
 
 
+def condition_words(doc: dict, base: dict, labels: tuple[tuple[str, str], ...], stem: str) -> tuple[str, str]:
+    """A condition's title and description, naming its levels.
+
+    Neither names the condition's number, so that adding a level elsewhere
+    leaves this condition's spec (and its build) as it was.
+    """
+    display = base.get("display") if isinstance(base.get("display"), dict) else {}
+    levels = ", ".join(f"{f} {lab}" for f, lab in labels)
+    title = f"{display.get('title') or doc.get('title') or stem}: {levels}"
+    about = doc.get("title") or stem
+    text = f"A condition of the design {stem} ({about}): {', '.join(f'{f} = {lab}' for f, lab in labels)}."
+    if doc.get("description"):
+        text += "\n\n" + doc["description"].strip()
+    return title, text
+
+
 def _conditions(doc, base, factors, combos, template, stem, file) -> tuple[Condition, ...]:
     width = len(str(len(combos)))
     apparatus = doc.get("apparatus")
@@ -388,9 +406,14 @@ def _conditions(doc, base, factors, combos, template, stem, file) -> tuple[Condi
                 set_at(cond_doc, keys, value)
         if apparatus is not None:
             cond_doc["apparatus"] = copy.deepcopy(apparatus)
+        title, description = condition_words(doc, base, labels, stem)
         if isinstance(cond_doc.get("display"), dict):
             cond_doc["display"]["name"] = name
-        out.append(Condition(i, name, combo, labels, cond_doc))
+            # The base's own words describe one condition at most (often the
+            # first): every condition says what it is, by its levels.
+            cond_doc["display"]["title"] = title
+            cond_doc["display"]["description"] = description
+        out.append(Condition(i, name, combo, labels, cond_doc, title, description))
     if errors:
         raise SpecError(errors[:20] + ([Diagnostic(f"... and {len(errors) - 20} more", file=file)] if len(errors) > 20 else []))
     return tuple(out)

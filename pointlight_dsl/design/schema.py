@@ -15,6 +15,7 @@ DESIGN_KEY = "pointlight_design"
 def design_schema() -> dict[str, Any]:
     """The JSON Schema of design files (schema/pointlight-design.schema.json)."""
     from ..spec.apparatus import SCHEMA as APPARATUS
+    from ..spec.schema import DESCRIPTION_PATTERN, MAX_TEXT, TEXT_PATTERN
 
     return {
         "$schema": "https://json-schema.org/draft/2020-12/schema",
@@ -31,8 +32,8 @@ def design_schema() -> dict[str, Any]:
                 "type": "string",
                 "description": "Template of each condition's display name over factor labels, {index} and {design}; default '{design}-{index}'.",
             },
-            "title": {"type": "string"},
-            "description": {"type": "string"},
+            "title": {"type": "string", "pattern": TEXT_PATTERN, "maxLength": MAX_TEXT // 2, "description": "The design's title; each condition's title is the base's and its levels."},
+            "description": {"type": "string", "pattern": DESCRIPTION_PATTERN, "maxLength": MAX_TEXT // 2, "description": "Also each condition's description, after its levels."},
             "apparatus": dict(APPARATUS, description="Set as every condition's [apparatus] (replacing the base's)."),
             "factor": {
                 "type": "array",

@@ -391,7 +391,11 @@ def _design_section(d) -> tuple[Section, list[Use]]:
         s.paragraph.insert(1 + k, _factor_sentence(f))
     s.table.insert(0, ("Conditions", str(n)))
     for i, f in enumerate(d.factors):
-        s.table.insert(1 + i, (f"Factor {f.name}", f"{', '.join(f.labels)} (sets `{f.path}`)"))
+        s.table.insert(1 + i, (f"Factor {f.name}", f"{', '.join(f.labels)} (sets {_places(f)})"))
+    # Each condition by its levels, so a reader can tell them apart.
+    at = 1 + len(d.factors)
+    for k, c in enumerate(d.conditions):
+        s.table.insert(at + k, (f"Condition {c.index}", f"{c.name}: {', '.join(f'{f} {lab}' for f, lab in c.labels)}"))
     return s, used
 
 
@@ -401,7 +405,8 @@ def _factor_sentence(f) -> str:
     shown = list(range(len(f.levels))) if len(f.levels) <= 6 else [0, 1, 2, len(f.levels) - 1]
     for j in shown:
         level, label = f.levels[j], f.labels[j]
-        text = _level_text(level)
+        # A level that sets several places: its values in the order of the places.
+        text = _level_text(level) if f.path is not None else "` / `".join(_level_text(v) for v in level.values())
         cites = []
         if isinstance(level, list):
             for u in uses({"display": {"manipulations": level}}):
@@ -414,7 +419,12 @@ def _factor_sentence(f) -> str:
     if len(f.levels) > 6:
         parts.insert(3, "…")
     listed = ", ".join(parts[:-1]) + f" and {parts[-1]}" if len(parts) > 1 else parts[0]
-    return f"Factor {f.name} set `{f.path}` to {listed}."
+    return f"Factor {f.name} set {_places(f)}{' together' if f.path is None else ''} to {listed}."
+
+
+def _places(f) -> str:
+    ps = [f"`{p}`" for p in f.pointers]
+    return ps[0] if len(ps) == 1 else ", ".join(ps[:-1]) + f" and {ps[-1]}"
 
 
 def _level_text(level: Any) -> str:
