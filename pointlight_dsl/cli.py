@@ -39,6 +39,7 @@ EXTERNAL_COMMANDS = {
     "models": ("pointlight_dsl.models.listing", "list the figure models with parameters, markers, segments and citations"),
     "fit": ("pointlight_dsl.fit.cli", "fit a recording (CSV, C3D, BVH) with sinusoids and write the spec, with an error report"),
     "jspsych": ("pointlight_dsl.design.jspsych", "write the jsPsych 8 plugin and an example experiment into a folder"),
+    "gallery": ("pointlight_dsl.gallery.cli", "write a static site of a library: a card per display (figure, live player, spec), a page per design"),
 }
 
 COMMANDS = {

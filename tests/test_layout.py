@@ -31,6 +31,7 @@ STAGES = [
     ["design"],  # condition sets over a base spec, and a design as a jsPsych experiment
     ["build"],  # library builds (specs and designs' conditions)
     ["fit", "methods"],  # recorded motion -> specs; the Methods section of specs, designs and builds
+    ["gallery"],  # a library as a static site: cards with figures, players and specs; design pages
     ["face"],  # cli, __init__, __main__
 ]
 LEVEL = {stage: i for i, line in enumerate(STAGES) for stage in line}

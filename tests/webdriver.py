@@ -37,12 +37,16 @@ def require_driver() -> None:
         pytest.skip(f"missing for the web tests: {', '.join(missing)}")
 
 
-def run(steps: list[dict], viewport: tuple[int, int] = (800, 600), timeout_s: float = 600) -> dict:
-    """Results of the steps (see driver.mjs): {"results", "requests", "errors"}."""
+def run(steps: list[dict], viewport: tuple[int, int] = (800, 600), timeout_s: float = 600, site: str | None = None) -> dict:
+    """Results of the steps (see driver.mjs): {"results", "requests", "errors"}.
+
+    ``site``: a file:// URL ending in "/"; every request is then recorded in
+    "loaded", and those not under it in "requests" too.
+    """
     from browser import chromium
 
     require_driver()
-    job = {"steps": steps, "viewport": {"width": viewport[0], "height": viewport[1]}, "executable": chromium()}
+    job = {"steps": steps, "viewport": {"width": viewport[0], "height": viewport[1]}, "executable": chromium(), "site": site}
     proc = subprocess.run(
         ["node", str(WEB / "driver.mjs")], input=json.dumps(job), capture_output=True, text=True, timeout=timeout_s, cwd=WEB
     )

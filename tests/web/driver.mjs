@@ -7,6 +7,7 @@
 //   {"waitFor": "js expression", "timeoutMs": N}   poll until truthy
 //   {"press": "Space"}                 a real key press (CDP input events)
 //   {"screenshot": PATH, "selector": CSS}          PNG of an element
+//   {"screenshot": PATH, "page": true}              PNG of the viewport
 //
 // The network is off (the context is offline) and every http(s) request is
 // aborted and reported in "requests", so a page that needs the network fails.
@@ -35,6 +36,20 @@ try {
     out.requests.push(route.request().url());
     return route.abort();
   });
+  // {"site": "file:///.../site/"}: every request the pages make is recorded in
+  // "loaded", and any not under the site's folder in "requests" (and refused
+  // where the browser lets it be routed).
+  if (job.site) {
+    out.loaded = [];
+    context.on("request", (request) => {
+      const url = request.url();
+      out.loaded.push(url);
+      if (!url.startsWith(job.site) && !/^(https?|wss?):/.test(url)) out.requests.push(url);
+    });
+    await context.route((url) => !url.href.startsWith(job.site), (route) => {
+      return route.abort();
+    });
+  }
   const page = await context.newPage();
   page.on("pageerror", (e) => out.errors.push(String(e)));
   page.on("console", (m) => { if (m.type() === "error") out.errors.push(m.text()); });
@@ -51,7 +66,8 @@ try {
     } else if (step.press) {
       await page.keyboard.press(step.press);
     } else if (step.screenshot) {
-      await page.locator(step.selector || "canvas").screenshot({ path: step.screenshot });
+      if (step.page) await page.screenshot({ path: step.screenshot });
+      else await page.locator(step.selector || "canvas").screenshot({ path: step.screenshot });
     } else {
       throw new Error("unknown step " + JSON.stringify(step));
     }
