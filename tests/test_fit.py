@@ -156,7 +156,9 @@ def _windowed_library_specs():
 def test_library_round_trip(pldc, tmp_path, spec):
     original = compile_file(spec).display
     period, top = _fundamental(original)
-    assert period <= original.frame_count - 1  # the CSV holds a whole cycle at least
+    # The CSV holds a whole cycle at least (a looping display's frames end one
+    # short of t = M, whose picture is frame 0's).
+    assert period <= original.frame_count - (1 if original.endpoint else 0)
     original, fitted, _ = _round_trip(pldc, tmp_path, spec, "--period", repr(period), "--harmonics", str(max(top, 1)))
     assert_same_components(original, fitted, 1e-6)
     assert fitted.frame_count == original.frame_count

@@ -152,4 +152,14 @@ def test_the_design_pages_list_every_condition_and_nothing_leaves_the_site(site)
         assert next(results) == len(d.conditions) + 1  # the page's player and one per condition's card
         assert next(results) == 1
     for png in shots:
-        assert png.stat().st_size < 600_000
+        small(png)
+    for png in (index_png, design_png):
+        assert png.is_file() and png.stat().st_size < 200_000
+
+
+def small(png: Path) -> None:
+    """The screenshot in 64 colours: a page of text and dots needs no more."""
+    from PIL import Image
+
+    with Image.open(png) as im:
+        im.convert("RGB").quantize(64, dither=Image.Dither.NONE).save(png, optimize=True)

@@ -129,3 +129,29 @@ def test_a_display_with_its_endpoint_repeats_its_first_pose():
     display = next(d for lab, _, d in DISPLAYS if lab == "biological-motion/upright.toml")
     problems = loop_problems(replace(display, endpoint=True))
     assert any("repeats the first" in p and "set endpoint = false" in p for p in problems)
+
+
+def test_the_players_loop_over_the_seam_without_showing_a_pose_twice():
+    """html's player.js and the jsPsych plugin.js both show frame wrapFrame(count, N, true)
+    of the running count: over two passes of every looping display, each pose differs from
+    the one before it, across the seam too (PsychoPy's play shows frames 0 to N-1 a call)."""
+    from test_web_js import node
+
+    from pointlight_dsl.backends.html import packed_ir
+
+    seen = {}
+    for label, _, display in LOOPING:
+        if display.name not in seen:
+            seen[display.name] = (label, display)
+    data = [packed_ir(d) for _, d in seen.values()]
+    got = node(
+        "const out = data.map(ir => { const m = P.compile(ir), n = m.frameCount;"
+        " const xy = new Float64Array(2 * m.dotCount), shown = new Uint8Array(m.dotCount); let prev = null, least = Infinity;"
+        " for (let count = 0; count < 2 * n + 1; count++) { P.evaluateFrame(m, P.wrapFrame(count, n, true), xy, shown);"
+        "   const now = Array.from(xy); if (prev) { let d = 0; for (let k = 0; k < now.length; k++) d = Math.max(d, Math.abs(now[k] - prev[k]));"
+        "   least = Math.min(least, d); } prev = now; } return [n, least]; }); console.log(JSON.stringify(out));",
+        data,
+    )
+    for (label, display), (n, least) in zip(seen.values(), got):
+        assert n == display.frame_count
+        assert least > 1e-6, f"{label}: a pose shown twice in a row by the players"
