@@ -51,6 +51,7 @@ __all__ = [
     "iter_visible",
     "visibility",
     "ir_sha256",
+    "check_invariants",
     "Display",
     "Dot",
     "Component",
@@ -192,6 +193,22 @@ def ir_sha256(display: Display) -> str:
     from .web import ir_sha256 as _ir_sha256
 
     return _ir_sha256(display)
+
+
+def check_invariants(path: str | Path) -> list[str]:
+    """What the spec at ``path`` promises in its ``[[invariant]]`` tables and
+    its display does not keep, one sentence each (empty: every promise holds
+    in every frame).  A design: every condition's, each prefixed by its name.
+    See docs/format.md §8 (invariants)."""
+    from .design.model import check_conditions, is_design_file
+    from .design.model import load_design as _load_design
+    from .spec.invariants import check_invariants as _check
+    from .spec.parser import parse_document, read_source
+
+    if is_design_file(path):
+        d = _load_design(path)
+        return [f"{c.name}: {p}" for c, (display, _) in zip(d.conditions, check_conditions(d)) for p in _check(c.document, display)]
+    return _check(parse_document(read_source(path)), compile_file(path).display)
 
 
 # --------------------------------------------------------------------------

@@ -155,3 +155,18 @@ def test_the_players_loop_over_the_seam_without_showing_a_pose_twice():
     for (label, display), (n, least) in zip(seen.values(), got):
         assert n == display.frame_count
         assert least > 1e-6, f"{label}: a pose shown twice in a row by the players"
+
+
+def test_the_public_check_names_the_condition_that_breaks_a_promise(tmp_path):
+    import pointlight_dsl as pl
+
+    assert pl.check_invariants(LIBRARY / "designs" / "rolling-wheel.toml") == []
+    design = (LIBRARY / "designs" / "rolling-wheel.toml").read_text(encoding="utf-8")
+    base = (LIBRARY / "proffitt-cutting-1979" / "rim-and-hub.toml").read_text(encoding="utf-8")
+    (tmp_path / "rim-and-hub.toml").write_text(base, encoding="utf-8")
+    # The hub's translation left out of the large wheel's level: that condition alone breaks its promise.
+    broken = design.replace("../proffitt-cutting-1979/", "").replace('"/dot/1/x/0/amp" = 120', '"/dot/1/x/0/amp" = 119')
+    (tmp_path / "wheel.toml").write_text(broken, encoding="utf-8")
+    problems = pl.check_invariants(tmp_path / "wheel.toml")
+    assert [p.split(":")[0] for p in problems] == ["wheel-large-fast", "wheel-large-medium", "wheel-large-slow"]
+    assert all("rim and hub are " in p and ", not 15 (from " in p for p in problems)
