@@ -164,3 +164,24 @@ def test_a_tampered_designs_record_deletes_nothing_outside(lib, tmp_path):
     with pytest.raises(SpecError, match="bad manifest"):
         _build(lib, out)
     assert precious.read_text() == "keep"
+
+
+def test_each_condition_says_what_it_is_in_the_index_and_the_conditions_files(tmp_path):
+    import shutil
+
+    repo = Path(__file__).resolve().parent.parent / "library"
+    lib = tmp_path / "lib"
+    (lib / "designs").mkdir(parents=True)
+    shutil.copytree(repo / "proffitt-cutting-1979", lib / "proffitt-cutting-1979")
+    shutil.copy(repo / "designs" / "rolling-wheel.toml", lib / "designs")
+    out = tmp_path / "out"
+    assert build.build(lib, out, ["csv"], jobs=1, progress=False).status == 0
+    index = (out / "index.md").read_text()
+    rows = json.loads((out / "designs" / "rolling-wheel" / "conditions.json").read_text())
+    assert len(rows) == 9
+    for row in rows:
+        radius, speed = row["radius"], row["speed"]
+        assert row["title"] == f"Rolling wheel: a rim light and the hub: radius {radius}, speed {speed}"
+        assert row["title"] in index
+    # Not the base's description (which is the 15-unit wheel's), but the condition's levels.
+    assert "A condition of the design rolling-wheel (Rolling wheel: rim radius by rolling speed): radius = small, speed = fast." in index
