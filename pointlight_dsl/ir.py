@@ -36,6 +36,58 @@ class Component:
 
 
 Window = tuple[int, int]
+Colour = tuple[int, int, int]
+
+
+@dataclass(frozen=True)
+class Appearance:
+    """How a dot looks (docs/format.md §10), as the spec gave it; None: the backend's default.
+
+    ``size`` is the disc's radius, the square's half side or the Gaussian's
+    sigma, in field units (``size_unit`` "field"; degrees are already field
+    units here) or pixels ("px").  Luminances are in cd/m2 and need the
+    display's `Monitor`; a contrast in the spec has become ``luminance_cd_m2``.
+    """
+
+    shape: str | None = None  # "disc" | "gaussian" | "square"
+    size: float | None = None
+    size_unit: str = "field"
+    color: Colour | None = None
+    background: Colour | None = None
+    luminance_cd_m2: float | None = None
+    background_luminance_cd_m2: float | None = None
+
+
+@dataclass(frozen=True)
+class Monitor:
+    """The monitor model of [apparatus]: grey level v (0..255) to luminance L(v).
+
+    With ``gamma``: L(v) = black + (white - black) * (v/255)^gamma.  With
+    ``lut``: measured (v, cd/m2) pairs, increasing, L linear between them.
+    """
+
+    black_cd_m2: float
+    white_cd_m2: float
+    gamma: float | None = None
+    lut: tuple[tuple[float, float], ...] | None = None
+
+    def luminance(self, v: float) -> float:
+        """L(v) in cd/m2 for a grey level v in 0..255."""
+        if self.lut is not None:
+            for (v0, l0), (v1, l1) in zip(self.lut, self.lut[1:]):
+                if v <= v1:
+                    return l0 + (l1 - l0) * (v - v0) / (v1 - v0)
+            return self.lut[-1][1]
+        return self.black_cd_m2 + (self.white_cd_m2 - self.black_cd_m2) * (v / 255) ** self.gamma
+
+    def levels(self) -> tuple[float, ...]:
+        """L(v) for v = 0..255."""
+        return tuple(self.luminance(v) for v in range(256))
+
+    def grey_level(self, luminance_cd_m2: float) -> int:
+        """The v whose L(v) is nearest (ties: the lower v); L is increasing."""
+        levels = self.levels()
+        return min(range(256), key=lambda v: (abs(levels[v] - luminance_cd_m2), v))
 
 
 @dataclass(frozen=True)
@@ -69,6 +121,8 @@ class Dot:
     y: tuple[Component, ...] = ()
     drift_per_cycle: tuple[float, float] = (0.0, 0.0)
     visible: tuple[Window, ...] | None = None
+    # Only where it differs from the display's (a [[figure]] or [[dot]] appearance).
+    appearance: Appearance | None = None
 
     @property
     def drifts(self) -> bool:
@@ -94,6 +148,8 @@ class Display:
     reference: str | None = None
     description: str | None = None
     manipulations: tuple[Manipulation, ...] = ()
+    appearance: Appearance | None = None
+    monitor: Monitor | None = None
 
     @property
     def frame_count(self) -> int:
@@ -231,7 +287,7 @@ def normalise(display: Display) -> Display:
             dots.append(dot)  # already canonical: no copy (a lifetime display has thousands)
             continue
         # Dot(...) rather than replace(): displays of thousands of dots normalise in a blink.
-        dots.append(Dot(dot.name, center, x, y, drift, visible))
+        dots.append(Dot(dot.name, center, x, y, drift, visible, dot.appearance))
     return replace(display, dots=tuple(dots))
 
 
@@ -260,6 +316,11 @@ def to_json(display: Display) -> dict[str, Any]:
     record = {k: v for k, v in meta.items() if v is not None}
     if display.manipulations:
         record["manipulations"] = [_manipulation_json(m) for m in display.manipulations]
+    # Absent unless given: a display without them has the IR it always had.
+    if display.appearance is not None:
+        record["appearance"] = _appearance_json(display.appearance)
+    if display.monitor is not None:
+        record["monitor"] = _monitor_json(display.monitor)
     return {
         "pointlight_ir": IR_VERSION,
         "display": record,
@@ -278,7 +339,43 @@ def _dot_json(d: Dot) -> dict[str, Any]:
         out["drift"] = list(d.drift_per_cycle)
     if d.visible is not None:
         out["visible"] = [list(w) for w in d.visible]
+    if d.appearance is not None:
+        out["appearance"] = _appearance_json(d.appearance)
     return out
+
+
+_APPEARANCE_KEYS = ("shape", "size", "size_unit", "color", "background", "luminance_cd_m2", "background_luminance_cd_m2")
+
+
+def _appearance_json(a: Appearance) -> dict[str, Any]:
+    out = {}
+    for key in _APPEARANCE_KEYS:
+        v = getattr(a, key)
+        if v is not None and not (key == "size_unit" and a.size is None):
+            out[key] = list(v) if isinstance(v, tuple) else v
+    return out
+
+
+def _appearance_from_json(d: dict[str, Any] | None) -> Appearance | None:
+    if d is None:
+        return None
+    return Appearance(**{k: tuple(v) if isinstance(v, list) else v for k, v in d.items() if k in _APPEARANCE_KEYS})
+
+
+def _monitor_json(m: Monitor) -> dict[str, Any]:
+    out: dict[str, Any] = {"black_cd_m2": m.black_cd_m2, "white_cd_m2": m.white_cd_m2}
+    if m.gamma is not None:
+        out["gamma"] = m.gamma
+    if m.lut is not None:
+        out["lut"] = [list(p) for p in m.lut]
+    return out
+
+
+def _monitor_from_json(d: dict[str, Any] | None) -> Monitor | None:
+    if d is None:
+        return None
+    lut = tuple((float(a), float(b)) for a, b in d["lut"]) if d.get("lut") is not None else None
+    return Monitor(d["black_cd_m2"], d["white_cd_m2"], d.get("gamma"), lut)
 
 
 def _manipulation_json(m: Manipulation) -> dict[str, Any]:
@@ -315,6 +412,8 @@ def from_json(data: dict[str, Any]) -> Display:
         frame_rate_hz=meta["frame_rate_hz"],
         field=tuple(meta["field"]),
         manipulations=tuple(_manipulation_from_json(m) for m in meta.get("manipulations", ())),
+        appearance=_appearance_from_json(meta.get("appearance")),
+        monitor=_monitor_from_json(meta.get("monitor")),
         dots=tuple(
             Dot(
                 name=d["name"],
@@ -323,6 +422,7 @@ def from_json(data: dict[str, Any]) -> Display:
                 y=tuple(Component(c["freq"], c["amp"], c["phase_cycles"]) for c in d["y"]),
                 drift_per_cycle=tuple(d.get("drift", (0.0, 0.0))),
                 visible=None if d.get("visible") is None else tuple((int(a), int(b)) for a, b in d["visible"]),
+                appearance=_appearance_from_json(d.get("appearance")),
             )
             for d in data["dots"]
         ),

@@ -25,6 +25,7 @@ from . import figures as figs
 from .. import ir
 from . import manipulate
 from ..spec.apparatus import resolve_lengths
+from ..spec import appearance as looks
 from .checks import Group, check_display
 from ..columns import columns
 from ..diagnostics import Diagnostic, SpecError, pointer, short
@@ -145,6 +146,9 @@ def _compile_document(
         raise SpecError(sorted(errors, key=_document_order))
     meta = doc["display"]
     field = tuple(float(v) for v in meta.get("field", (320, 240)))
+    appearance, dot_looks, figure_looks, monitor, errors = looks.appearance_of(doc, field, file)
+    if errors:
+        raise SpecError(sorted(errors, key=_document_order))
     v, m = meta["samples_per_cycle"], meta["cycles"]
     endpoint = meta.get("endpoint", True)
     limit = max_samples if max_samples is not None else max_samples_default()
@@ -208,6 +212,7 @@ def _compile_document(
     dots = list(dots)
     if tuple(dots) != before:
         groups = _regroup(dots, groups, before)
+    dots = looks.assign(dots, appearance, dot_looks, figure_looks)
     display = ir.normalise(
         ir.Display(
             name=meta["name"],
@@ -221,6 +226,8 @@ def _compile_document(
             field=field,
             dots=tuple(dots),
             manipulations=applied,
+            appearance=appearance,
+            monitor=monitor,
         )
     )
     samples = sum(_frames_shown(d.visible, n_frames) for d in display.dots)

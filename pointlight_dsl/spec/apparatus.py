@@ -28,6 +28,29 @@ from typing import Any
 from ..diagnostics import Diagnostic, pointer
 from .units import _LENGTH, _POSITIVE, is_length_param, size_cm, visual_angle_deg  # noqa: F401 (re-exported)
 
+_LUMINANCE = {"type": "number", "minimum": 0, "maximum": 1e6}
+# The monitor model (docs/format.md §10): read by spec/appearance.py.
+MONITOR_PROPERTIES = {
+    "refresh_hz": {"type": "number", "exclusiveMinimum": 0, "maximum": 10000, "description": "The monitor's refresh rate, for Methods and the players."},
+    "resolution": {
+        "type": "array",
+        "prefixItems": [{"type": "integer", "minimum": 1, "maximum": 100000}] * 2,
+        "minItems": 2,
+        "maxItems": 2,
+        "description": "The monitor's resolution [width, height] in pixels, for Methods.",
+    },
+    "black_cd_m2": dict(_LUMINANCE, description="Luminance of grey level 0."),
+    "white_cd_m2": dict(_LUMINANCE, description="Luminance of grey level 255."),
+    "gamma": {"type": "number", "exclusiveMinimum": 0, "maximum": 10, "description": "L(v) = black + (white - black) * (v/255)^gamma."},
+    "lut": {
+        "type": "array",
+        "minItems": 2,
+        "maxItems": 256,
+        "items": {"type": "array", "prefixItems": [{"type": "number", "minimum": 0, "maximum": 255}, _LUMINANCE], "minItems": 2, "maxItems": 2},
+        "description": "Measured [grey level, cd/m2] pairs from 0 to 255, increasing; L(v) linear between them.",
+    },
+}
+
 SCHEMA: dict[str, Any] = {
     "type": "object",
     "description": "How the field is shown: sizes can then be given in degrees of visual angle ('2deg').",
@@ -44,6 +67,7 @@ SCHEMA: dict[str, Any] = {
             "description": "Screen resolution [width, height] in pixels (with screen_width_cm).",
         },
         "screen_width_cm": dict(_POSITIVE, maximum=100000, description="Visible width of the screen in cm (with screen_px)."),
+        **MONITOR_PROPERTIES,
     },
     "dependentRequired": {"screen_px": ["screen_width_cm"], "screen_width_cm": ["screen_px"]},
 }

@@ -15,6 +15,7 @@ from typing import Any
 
 from .units import LENGTH_PATTERN, is_length_param
 from .apparatus import SCHEMA as APPARATUS_SCHEMA
+from .appearance import DOT_SCHEMA as DOT_APPEARANCE_SCHEMA, SCHEMA as APPEARANCE_SCHEMA
 from .macros import MACROS, Param
 from ..manipulations.schema import manipulation_call, manipulations_list
 from ..models import MODELS, ModelParam
@@ -195,6 +196,7 @@ def _figure_defs() -> dict[str, Any]:
                 "drift": _pair("Added translation in field units per cycle, on the screen (after the view)."),
                 "phase": dict(ANGLE, description="Time offset of the whole figure, as a dot's phase."),
                 "manipulations": {"$ref": "#/$defs/manipulations", "description": "Applied in order about the figure's center, after its view (docs/manipulations.md)."},
+                "appearance": {"$ref": "#/$defs/dot_appearance"},
             },
         },
         "figure_dot": {
@@ -211,6 +213,7 @@ def _figure_defs() -> dict[str, Any]:
                 "phase": dict(ANGLE, description="Time offset of the dot, in degrees of the fundamental (or with a unit)."),
                 "drift": dict(xyz, description="Linear motion [vx, vy] or [vx, vy, vz] in figure units per cycle (before the view)."),
                 "visible": {"$ref": "#/$defs/visible"},
+                "appearance": {"$ref": "#/$defs/dot_appearance"},
             },
         },
         "view": {
@@ -266,6 +269,7 @@ def build_schema() -> dict[str, Any]:
             "dot": {"type": "array", "minItems": 1, "maxItems": MAX_ITEMS, "items": {"$ref": "#/$defs/dot"}},
             "figure": {"type": "array", "minItems": 1, "maxItems": MAX_ITEMS, "items": {"$ref": "#/$defs/figure"}},
             "apparatus": APPARATUS_SCHEMA,
+            "appearance": APPEARANCE_SCHEMA,
         },
         "$defs": {
             "display": {
@@ -325,8 +329,10 @@ def build_schema() -> dict[str, Any]:
                     "phase": dict(ANGLE, description="Time offset of the whole dot, in degrees of the fundamental (or with a unit)."),
                     "drift": _pair("Linear motion [vx, vy] in field units per cycle: x = cx + vx t + the components."),
                     "visible": {"$ref": "#/$defs/visible"},
+                    "appearance": {"$ref": "#/$defs/dot_appearance"},
                 },
             },
+            "dot_appearance": DOT_APPEARANCE_SCHEMA,
             "components": {"type": "array", "maxItems": MAX_ITEMS, "items": {"$ref": "#/$defs/component"}},
             "component": {
                 "description": "amp * sin(2 pi (freq t + phase)): a table, or the appendix's triplet [freq, amp, phase].",
