@@ -33,6 +33,7 @@ from ..diagnostics import Diagnostic, SpecError, did_you_mean
 from ..evaluate import frame_total, iter_visible
 from ..raster import MAX_RADIUS_PX, DiscRenderer, PixelMapping
 from ..signals import held_back
+from .shapes import SHAPES, Looks, ShapeRenderer, looks, uses_appearance
 
 DEFAULT_SIZE = "640x480"
 DEFAULT_RADIUS_PX = 3.0
@@ -77,8 +78,11 @@ def add_arguments(group: argparse._ArgumentGroup) -> None:
     group.add_argument(
         "--radius", type=float, default=None, metavar="PX", help=f"dot radius in pixels (default: a {APPARATUS_DOT_DEG:g} deg dot with [apparatus], else {DEFAULT_RADIUS_PX:g})"
     )
-    group.add_argument("--dot-color", default="white", metavar="COLOUR", help="dot colour: a name or #rrggbb (default white)")
-    group.add_argument("--background", default="black", metavar="COLOUR", help="background colour (default black)")
+    group.add_argument("--dot-color", "--dot-colour", dest="dot_color", default=None, metavar="COLOUR", help="dot colour: a name or #rrggbb (default: the spec's [appearance], else white)")
+    group.add_argument("--background", default=None, metavar="COLOUR", help="background colour (default: the spec's [appearance], else black)")
+    group.add_argument("--dot-shape", default=None, choices=SHAPES, help="disc, gaussian or square (default: the spec's [appearance], else disc)")
+    group.add_argument("--luminance", type=float, default=None, metavar="CD_M2", help="the dots' (peak) luminance in cd/m2, through the spec's monitor model")
+    group.add_argument("--background-luminance", type=float, default=None, metavar="CD_M2", help="the background's luminance in cd/m2, through the spec's monitor model")
     group.add_argument("--lossless", action="store_true", help="lossless H.264 (-qp 0): frames decode to exactly what was drawn; plays in ffmpeg-based players, not in browsers")
     group.add_argument("--codec", default=None, help=f"ffmpeg video encoder (default {DEFAULT_CODEC}; libx264rgb for lossless colour)")
     group.add_argument("--preset", default=DEFAULT_PRESET, help=f"encoder preset (default {DEFAULT_PRESET})")
@@ -307,6 +311,8 @@ class Plan:
     background: tuple[int, ...]
     settings: EncoderSettings
     fidelity: str
+    # [appearance] or its options: drawn by shapes.ShapeRenderer (None: raster.DiscRenderer, as always).
+    looks: Looks | None = None
 
 
 def _apparatus(job):
@@ -334,12 +340,25 @@ def plan(job) -> Plan:
     display = job.display
     apparatus = _apparatus(job)
     width, height = parse_size(getattr(o, "size", None) or _apparatus_size(display, apparatus) or DEFAULT_SIZE)
-    radius = getattr(o, "radius", None)
-    radius = float(radius) if radius is not None else _apparatus_radius(display, apparatus, width, height)
+    given_radius = getattr(o, "radius", None)
+    radius = float(given_radius) if given_radius is not None else _apparatus_radius(display, apparatus, width, height)
     if not (0 < radius <= MAX_RADIUS_PX) or math.isnan(radius):
         raise SpecError(Diagnostic(f"--radius must be more than 0 and at most {MAX_RADIUS_PX:g} pixels, got {radius:g}"))
-    dot = parse_colour(getattr(o, "dot_color", "white"), "--dot-color")
-    bg = parse_colour(getattr(o, "background", "black"), "--background")
+    given_dot, given_bg = getattr(o, "dot_color", None), getattr(o, "background", None)
+    dot = parse_colour(given_dot or "white", "--dot-color")
+    bg = parse_colour(given_bg or "black", "--background")
+    overrides = {
+        "shape": getattr(o, "dot_shape", None),
+        "size_px": float(given_radius) if given_radius is not None else None,
+        "colour": dot if given_dot else None,
+        "background": bg if given_bg else None,
+        "luminance": getattr(o, "luminance", None),
+        "background_luminance": getattr(o, "background_luminance", None),
+    }
+    styles = None
+    if uses_appearance(display, overrides):
+        styles = looks(display, PixelMapping(width, height, display.field).scale, radius, overrides)
+        dot, bg = (255, 255, 255) if styles.grey else (255, 0, 0), styles.background
     grey = len(set(dot)) == 1 and len(set(bg)) == 1
     lossless = bool(getattr(o, "lossless", False))
     codec = getattr(o, "codec", None) or (DEFAULT_CODEC if grey or not lossless else "libx264rgb")
@@ -396,12 +415,14 @@ def plan(job) -> Plan:
         metadata=tuple(metadata),
     )
     channels = 1 if grey else 3
-    return Plan(width, height, radius, dot[:channels], bg[:channels], settings, o.fidelity)
+    return Plan(width, height, radius, dot[:channels], bg[:channels], settings, o.fidelity, styles)
 
 
-def renderer_for(display, p: Plan) -> DiscRenderer:
-    """The disc renderer for a plan (the picture in the canvas's top-left corner)."""
+def renderer_for(display, p: Plan) -> DiscRenderer | ShapeRenderer:
+    """The renderer for a plan (the picture in the canvas's top-left corner)."""
     mapping = PixelMapping(p.width_px, p.height_px, display.field)
+    if p.looks is not None:
+        return ShapeRenderer(mapping, p.looks, len(p.dot), canvas=(p.settings.width_px, p.settings.height_px))
     return DiscRenderer(mapping, p.radius_px, p.dot, p.background, canvas=(p.settings.width_px, p.settings.height_px))
 
 
@@ -415,8 +436,8 @@ def blocks(display, p: Plan) -> Iterator[np.ndarray]:
     total = frame_total(display, p.fidelity)
     # Only the visible samples are evaluated and drawn (docs/format.md §7.3).
     chunks = (
-        (start, min(start + CHUNK_FRAMES, total), frames, xy)
-        for start, frames, _, xy in iter_visible(display, CHUNK_FRAMES, p.fidelity)
+        (start, min(start + CHUNK_FRAMES, total), frames, dots, xy) if p.looks is not None else (start, min(start + CHUNK_FRAMES, total), frames, xy)
+        for start, frames, dots, xy in iter_visible(display, CHUNK_FRAMES, p.fidelity)
     )
     # One buffer: each block is written out before the next is drawn.
     return renderer_for(display, p).sample_blocks(chunks, frames_per_block(p.settings), ring=1)
