@@ -114,10 +114,10 @@ def test_exact_coverage_matches_fine_sampling(shape, size):
 def test_overlapping_dots_take_the_largest_w():
     d = compiled(spec('shape = "gaussian"\nsize = "4px"', dots=[(100, 100), (101, 100)]))
     mapping = PixelMapping(640, 480, d.field)
-    r = ShapeRenderer(mapping, looks(d, mapping.scale, 3.0), 1)
+    r = ShapeRenderer(mapping, looks(d, mapping.scale, (3.0, "px")), 1)
     xy = np.array([[100.0, 100.0], [101.0, 100.0]])
     frame = next(r.sample_blocks([(0, 1, np.array([0, 0]), np.array([0, 1]), xy)], 1, ring=1))[0]
-    one = [next(ShapeRenderer(mapping, looks(d, mapping.scale, 3.0), 1).sample_blocks([(0, 1, np.array([0]), np.array([i]), xy[i : i + 1])], 1, ring=1))[0] for i in (0, 1)]
+    one = [next(ShapeRenderer(mapping, looks(d, mapping.scale, (3.0, "px")), 1).sample_blocks([(0, 1, np.array([0]), np.array([i]), xy[i : i + 1])], 1, ring=1))[0] for i in (0, 1)]
     assert np.array_equal(frame, np.maximum(one[0], one[1]))
     assert frame.astype(int).sum() < one[0].astype(int).sum() + one[1].astype(int).sum()  # no addition
 

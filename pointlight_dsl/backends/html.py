@@ -26,6 +26,7 @@ from .._version import __version__
 from ..diagnostics import Diagnostic, SpecError
 from ..ir import Display, to_json
 from .mp4 import parse_colour
+from .shapes import SHAPES, looks, page_looks, uses_appearance
 from .svg import parse_size
 
 DEFAULT_WIDTH_PX = 640
@@ -51,8 +52,11 @@ def add_arguments(group: argparse._ArgumentGroup) -> None:
         help=f"dot radius in field units (default {DEFAULT_DOT_RADIUS_FIELD:g}; with [apparatus] a {APPARATUS_DOT_DEG:g} deg dot), "
         "or in degrees of visual angle with a unit, like 0.1deg (needs the spec's [apparatus])",
     )
-    group.add_argument("--dot-colour", "--dot-color", dest="dot_colour", default="white", metavar="COLOUR", help="dot colour (default white)")
-    group.add_argument("--background", default="black", metavar="COLOUR", help="background colour (default black)")
+    group.add_argument("--dot-colour", "--dot-color", dest="dot_colour", default=None, metavar="COLOUR", help="dot colour (default: the spec's [appearance], else white)")
+    group.add_argument("--background", default=None, metavar="COLOUR", help="background colour (default: the spec's [appearance], else black)")
+    group.add_argument("--dot-shape", default=None, choices=SHAPES, help="disc, gaussian or square (default: the spec's [appearance], else disc)")
+    group.add_argument("--luminance", type=float, default=None, metavar="CD_M2", help="the dots' (peak) luminance in cd/m2, through the spec's monitor model")
+    group.add_argument("--background-luminance", type=float, default=None, metavar="CD_M2", help="the background's luminance in cd/m2, through the spec's monitor model")
     group.add_argument("--controls", action="store_true", help="show a frame counter and a slider under the canvas")
 
 
@@ -75,13 +79,34 @@ def render(job) -> None:
         "device_px": _device_px(apparatus, display) if opts.size is None else None,
         "fill": bool(opts.fill),
         "dot_radius_field": dot_radius_field(opts.dot_radius, display, apparatus),
-        "dot_colour": _colour(opts.dot_colour, "--dot-colour"),
-        "background": _colour(opts.background, "--background"),
+        "dot_colour": _colour(opts.dot_colour or "white", "--dot-colour"),
+        "background": _colour(opts.background or "black", "--background"),
         "loop": True,
     }
+    overrides = {
+        "shape": getattr(opts, "dot_shape", None),
+        "size": (options["dot_radius_field"], "field") if opts.dot_radius is not None else None,
+        "colour": parse_colour(opts.dot_colour, "html: --dot-colour") if opts.dot_colour else None,
+        "background": parse_colour(opts.background, "html: --background") if opts.background else None,
+        "luminance": getattr(opts, "luminance", None),
+        "background_luminance": getattr(opts, "background_luminance", None),
+    }
+    if uses_appearance(display, overrides):
+        # Drawn by web/looks.js, pixel for pixel as the mp4 backend's shapes.ShapeRenderer.
+        scale = min(width_px / display.field[0], height_px / display.field[1])
+        found = looks(display, scale, (options["dot_radius_field"], "field"), overrides)
+        options["looks"] = page_looks(found)
+        r, g, b = (min(255, max(0, round(v))) for v in _background_value(found))
+        options["background"] = f"#{r:02x}{g:02x}{b:02x}"
     spec_sha256 = getattr(job.source, "sha256", None)
     with job.outputs.open() as f:
         f.write(page(display, options, spec_sha256, controls=bool(opts.controls)).encode("utf-8"))
+
+
+def _background_value(found) -> tuple[int, int, int]:
+    """The background's pixel value (the page's colour around the canvas)."""
+    row = found.tables(3)[0]
+    return int(row[0]), int(row[1]), int(row[2])
 
 
 def _apparatus(job):
@@ -198,7 +223,7 @@ def page(display: Display, options: dict, spec_sha256: str | None, controls: boo
             '<input id="pointlight-slider" type="range" min="0" max="0" step="1" value="0" aria-label="frame"></div>'
         )
     body_class = ' class="fill"' if options["fill"] else ""
-    scripts = [web.script("pointlight.js"), web.script("player.js")]
+    scripts = [web.script("pointlight.js")] + ([web.script("looks.js")] if "looks" in options else []) + [web.script("player.js")]
     assert not any("</script" in s.lower() for s in scripts)  # they are inlined
     return "\n".join(
         [

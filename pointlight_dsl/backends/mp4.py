@@ -349,7 +349,7 @@ def plan(job) -> Plan:
     bg = parse_colour(given_bg or "black", "--background")
     overrides = {
         "shape": getattr(o, "dot_shape", None),
-        "size_px": float(given_radius) if given_radius is not None else None,
+        "size": (float(given_radius), "px") if given_radius is not None else None,
         "colour": dot if given_dot else None,
         "background": bg if given_bg else None,
         "luminance": getattr(o, "luminance", None),
@@ -357,7 +357,7 @@ def plan(job) -> Plan:
     }
     styles = None
     if uses_appearance(display, overrides):
-        styles = looks(display, PixelMapping(width, height, display.field).scale, radius, overrides)
+        styles = looks(display, PixelMapping(width, height, display.field).scale, (radius, "px"), overrides)
         dot, bg = (255, 255, 255) if styles.grey else (255, 0, 0), styles.background
     grey = len(set(dot)) == 1 and len(set(bg)) == 1
     lossless = bool(getattr(o, "lossless", False))

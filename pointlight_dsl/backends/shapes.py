@@ -41,17 +41,20 @@ SHAPES = ("disc", "gaussian", "square")
 
 @dataclass(frozen=True)
 class Look:
-    """One dot style on one picture: shape, size in pixels, colour (0..255 per channel) or luminance."""
+    """One dot style: shape, size (field units or "px"), colour (0..255 per channel) or luminance."""
 
     shape: str
-    size_px: float
+    size: float
+    size_unit: str
     colour: tuple[int, int, int]
     luminance_cd_m2: float | None = None
 
-    @property
-    def reach_px(self) -> float:
-        """How far from the centre a pixel can be touched."""
-        return self.size_px * (GAUSS_CUT if self.shape == "gaussian" else math.sqrt(2) if self.shape == "square" else 1.0)
+    def size_px(self, scale_px: float) -> float:
+        return self.size if self.size_unit == "px" else self.size * scale_px
+
+    def reach_px(self, scale_px: float) -> float:
+        """How far from the centre (along a row or column) a pixel can be touched."""
+        return self.size_px(scale_px) * (GAUSS_CUT if self.shape == "gaussian" else 1.0)
 
 
 @dataclass(frozen=True)
@@ -77,7 +80,7 @@ class Looks:
         dots = np.array([self._space(s.colour, s.luminance_cd_m2) for s in self.styles])[None, :, :channels]
         value = bg + (dots - bg) * w  # (q, style, channel)
         if m is None:
-            out = np.rint(value)
+            out = np.floor(value + 0.5)  # halves up, as JavaScript's Math.round
         else:
             out = grey_levels(m, value)
         return out.reshape(-1, channels).astype(np.uint8)
@@ -92,6 +95,18 @@ class Looks:
         return levels[np.asarray(colour)]
 
 
+def page_looks(L: Looks) -> dict:
+    """What web/looks.js needs to draw as `ShapeRenderer` does: styles, blend-space colours, the monitor's levels."""
+    return {
+        "steps": W_STEPS,
+        "cut": GAUSS_CUT,
+        "styles": [{"shape": s.shape, "size": s.size, "unit": s.size_unit, "dot": L._space(s.colour, s.luminance_cd_m2).tolist()} for s in L.styles],
+        "style_of_dot": list(L.style_of_dot) if len(L.styles) > 1 else None,
+        "background": L._space(L.background, L.background_luminance_cd_m2).tolist(),
+        "levels": list(L.monitor.levels()) if L.monitor is not None else None,
+    }
+
+
 def grey_levels(monitor: Monitor, luminance: np.ndarray) -> np.ndarray:
     """The grey level whose L(v) is nearest each luminance (ties: the lower v)."""
     levels = np.asarray(monitor.levels())
@@ -100,11 +115,11 @@ def grey_levels(monitor: Monitor, luminance: np.ndarray) -> np.ndarray:
     return np.where(np.abs(levels[hi] - luminance) < np.abs(luminance - levels[lo]), hi, lo)
 
 
-def looks(display: Display, scale_px: float, default_size_px: float, options=None) -> Looks:
-    """The styles of ``display`` on a picture of ``scale_px`` pixels per field unit.
+def looks(display: Display, scale_px: float | None, default_size: tuple[float, str], options=None) -> Looks:
+    """The styles of ``display``; sizes are checked on a picture of ``scale_px`` pixels a field unit.
 
-    ``options`` may carry shape, size_px, colour, background, luminance and
-    background_luminance (None: not given): they win over the spec.
+    ``options`` may carry shape, size (value, unit), colour, background,
+    luminance and background_luminance (None: not given): they win over the spec.
     """
     o = options or {}
     base = display.appearance or Appearance()
@@ -115,10 +130,10 @@ def looks(display: Display, scale_px: float, default_size_px: float, options=Non
     of_dot = []
     for dot in display.dots:
         a = dot.appearance or base
-        look = _look(a, o, scale_px, default_size_px)
+        look = _look(a, o, scale_px, default_size)
         of_dot.append(styles.setdefault(look, len(styles)))
     if not styles:
-        styles[_look(base, o, scale_px, default_size_px)] = 0
+        styles[_look(base, o, scale_px, default_size)] = 0
     m = display.monitor
     needs = [s for s in styles if s.luminance_cd_m2 is not None] or ([1] if bg_lum is not None else [])
     if needs and m is None:
@@ -131,21 +146,23 @@ def looks(display: Display, scale_px: float, default_size_px: float, options=Non
     return Looks(tuple(styles), tuple(of_dot), tuple(bg), bg_lum, m)
 
 
-def _look(a: Appearance, o: dict, scale_px: float, default_size_px: float) -> Look:
+def _look(a: Appearance, o: dict, scale_px: float | None, default_size: tuple[float, str]) -> Look:
     shape = o.get("shape") or a.shape or "disc"
-    if o.get("size_px") is not None:
-        size = float(o["size_px"])
+    if o.get("size") is not None:
+        size, unit = o["size"]
     elif a.size is not None:
-        size = a.size if a.size_unit == "px" else a.size * scale_px
+        size, unit = a.size, a.size_unit
     else:
-        size = default_size_px
-    if not (0 < size <= MAX_SIZE_PX):
-        raise SpecError(Diagnostic(f"the dot size must be more than 0 and at most {MAX_SIZE_PX:g} pixels on this picture, got {size:g} px", hint="give a smaller size, or a smaller picture"))
+        size, unit = default_size
+    size = float(size)
+    px = size if unit == "px" or scale_px is None else size * scale_px
+    if not (0 < px <= MAX_SIZE_PX):
+        raise SpecError(Diagnostic(f"the dot size must be more than 0 and at most {MAX_SIZE_PX:g} pixels on this picture, got {px:g} px", hint="give a smaller size, or a smaller picture"))
     if o.get("colour") is not None:
-        return Look(shape, size, tuple(o["colour"]), None)
+        return Look(shape, size, unit, tuple(o["colour"]), None)
     if o.get("luminance") is not None:
-        return Look(shape, size, (255, 255, 255), float(o["luminance"]))
-    return Look(shape, size, a.color or (255, 255, 255), a.luminance_cd_m2)
+        return Look(shape, size, unit, (255, 255, 255), float(o["luminance"]))
+    return Look(shape, size, unit, a.color or (255, 255, 255), a.luminance_cd_m2)
 
 
 # --------------------------------------------------------------------------
@@ -165,9 +182,11 @@ def _quadrant_area(x: np.ndarray, y: np.ndarray, r: float) -> np.ndarray:
     return sx * sy * (y * a + np.maximum(h(x) - h(a), 0.0))
 
 
-def coverage(shape: str, size_px: float, dx0: np.ndarray, dy0: np.ndarray) -> np.ndarray:
-    """w of the pixels whose top-left corners are (dx0, dy0) px from the dot's centre."""
-    dx1, dy1 = dx0 + 1.0, dy0 + 1.0
+def coverage(shape: str, size_px: float, dx0: np.ndarray, dy0: np.ndarray, dx1=None, dy1=None) -> np.ndarray:
+    """w of the pixels whose top-left corners are (dx0, dy0) px from the dot's centre
+    (and bottom-right corners (dx1, dy1), by default one pixel on)."""
+    dx1 = dx0 + 1.0 if dx1 is None else dx1
+    dy1 = dy0 + 1.0 if dy1 is None else dy1
     if shape == "disc":
         r = size_px
         w = _quadrant_area(dx1, dy1, r) - _quadrant_area(dx0, dy1, r) - _quadrant_area(dx1, dy0, r) + _quadrant_area(dx0, dy0, r)
@@ -177,9 +196,11 @@ def coverage(shape: str, size_px: float, dx0: np.ndarray, dy0: np.ndarray) -> np
         ox = np.clip(np.minimum(dx1, s) - np.maximum(dx0, -s), 0.0, 1.0)
         oy = np.clip(np.minimum(dy1, s) - np.maximum(dy0, -s), 0.0, 1.0)
         return ox * oy
-    d2 = (dx0 + 0.5) ** 2 + (dy0 + 0.5) ** 2
+    # exp(-x^2/2s^2) * exp(-y^2/2s^2): separable, as the html player computes it.
+    ddx, ddy = (dx0 + 0.5) ** 2, (dy0 + 0.5) ** 2
     sigma2 = size_px * size_px
-    return np.where(d2 <= GAUSS_CUT * GAUSS_CUT * sigma2, np.exp(-d2 / (2 * sigma2)), 0.0)
+    w = np.exp(-ddx / (2 * sigma2)) * np.exp(-ddy / (2 * sigma2))
+    return np.where(ddx + ddy <= GAUSS_CUT * GAUSS_CUT * sigma2, w, 0.0)
 
 
 def quantised(w: np.ndarray) -> np.ndarray:
@@ -203,8 +224,10 @@ class ShapeRenderer:
         self.style_of_dot = np.asarray(looks_.style_of_dot or (0,), dtype=np.int64)
         self._acc = np.zeros(self.canvas[0] * self.canvas[1], dtype=np.int64)
         self._grids = []
-        for s in looks_.styles:
-            k = math.ceil(2 * s.reach_px) + 2
+        scale = mapping.scale
+        self._sizes = [(s.size_px(scale), s.reach_px(scale)) for s in looks_.styles]
+        for _, reach in self._sizes:
+            k = math.ceil(2 * reach) + 2
             ky, kx = np.divmod(np.arange(k * k), k)
             self._grids.append((k, kx, ky))
 
@@ -217,18 +240,21 @@ class ShapeRenderer:
         px = self.mapping.to_pixels(xy)
         style = self.style_of_dot[dots] if len(self.style_of_dot) > 1 else np.zeros(len(dots), dtype=np.int64)
         out_s, out_i, out_k = [], [], []
-        for s, look in enumerate(self.looks.styles):
+        for s, look in enumerate(self.looks.styles):  # noqa: B007
             sel = np.nonzero(style == s)[0]
             if not len(sel):
                 continue
             k, kx, ky = self._grids[s]
+            size, reach = self._sizes[s]
             c = px[sel]
             # A far-off dot stays off the picture; clipping keeps the ints small.
-            c = np.clip(c, -look.reach_px - 2, np.array([self.width, self.height]) + look.reach_px + 2)
-            ox = np.floor(c[:, 0] - look.reach_px).astype(np.int64)
-            oy = np.floor(c[:, 1] - look.reach_px).astype(np.int64)
+            c = np.clip(c, -reach - 2, np.array([self.width, self.height]) + reach + 2)
+            ox = np.floor(c[:, 0] - reach).astype(np.int64)
+            oy = np.floor(c[:, 1] - reach).astype(np.int64)
             cols, rows = ox[:, None] + kx, oy[:, None] + ky
-            w = coverage(look.shape, look.size_px, cols - c[:, 0:1], rows - c[:, 1:2])
+            cx, cy = c[:, 0:1], c[:, 1:2]
+            # Each edge from the centre as the html player computes it: (col + 1) - cx, not (col - cx) + 1.
+            w = coverage(look.shape, size, cols - cx, rows - cy, (cols + 1) - cx, (rows + 1) - cy)
             q = quantised(w)
             keep = (q > 0) & (cols >= 0) & (cols < self.width) & (rows >= 0) & (rows < self.height)
             which = np.broadcast_to(sel[:, None], keep.shape)[keep]

@@ -21,7 +21,7 @@ from typing import Any
 
 from ..ir import Display, to_json
 
-SCRIPTS = ("pointlight.js", "player.js", "plugin.js")
+SCRIPTS = ("pointlight.js", "player.js", "plugin.js", "looks.js")
 
 
 def script(name: str) -> str:
