@@ -7,6 +7,8 @@ from typing import Any
 import numpy as np
 
 from ..ir import Display
+from ..backends.shapes import looks, uses_appearance
+from .looks import element
 from .placement import Placement, place
 from .slots import SlotFrames, slot_frames
 
@@ -35,6 +37,12 @@ class DotStim:
     ``[apparatus]``, an object or a dict with those keys).  ``dot_size_px`` is the diameter;
     ``color`` and ``color_space`` are PsychoPy's (default white, "rgb").
     Other keyword arguments go to ElementArrayStim.
+
+    A display with an [appearance] (or ``dot_shape``, ``luminance``,
+    ``background_luminance`` given here) is drawn by docs/format.md §10 with a
+    computed mask (see `looks`); ``background_rgb255`` is then the window
+    colour it assumes (``win.color`` in "rgb255"), and ``color`` must be
+    three values 0..255.
     """
 
     def __init__(
@@ -43,18 +51,24 @@ class DotStim:
         display: Display,
         *,
         units: str | None = None,
-        dot_size_px: float = DEFAULT_DOT_SIZE_PX,
-        color: Any = (1.0, 1.0, 1.0),
+        dot_size_px: float | None = None,
+        color: Any = None,
         color_space: str = "rgb",
         scale_px: float | None = None,
         apparatus: Any = None,
         distance_cm: float | None = None,
         field_width_cm: float | None = None,
         fidelity: str = "exact",
+        dot_shape: str | None = None,
+        luminance: float | None = None,
+        background_luminance: float | None = None,
         **stim_options: Any,
     ):
         from psychopy import visual
 
+        given_size, given_colour = dot_size_px, color
+        dot_size_px = DEFAULT_DOT_SIZE_PX if dot_size_px is None else dot_size_px
+        color = (1.0, 1.0, 1.0) if color is None else color
         if not (dot_size_px > 0):
             raise ValueError(f"dot_size_px must be positive, got {dot_size_px!r}")
         self.win = win
@@ -67,13 +81,29 @@ class DotStim:
         # All frames in the stimulus's units at once; PsychoPy takes float64.
         self._xys = self.placement.to_units(self.slots.xy.reshape(-1, 2), win).reshape(frames, n, 2)
         size = self.placement.pixels_to_units(np.array([dot_size_px, dot_size_px]), win)
+        mask = "circle"
+        self.background_rgb255 = None
+        overrides = {
+            "shape": dot_shape,
+            "size": (given_size / 2, "px") if given_size is not None else None,
+            "colour": _rgb255(given_colour, color_space),
+            "luminance": luminance,
+            "background_luminance": background_luminance,
+        }
+        if uses_appearance(display, overrides):
+            found = looks(display, self.placement.scale_px, (dot_size_px / 2, "px"), overrides)
+            if len(found.styles) > 1:
+                raise ValueError(f"DotStim draws one appearance a display; this one has {len(found.styles)} (a figure's or a dot's own)")
+            mask, side_px, color, self.background_rgb255 = element(found, self.placement.scale_px)
+            size = self.placement.pixels_to_units(np.array([side_px, side_px]), win)
+            color_space = "rgb255"
         first = 0 if frames else None
         self.stim = visual.ElementArrayStim(
             win,
             units=self.placement.units,
             nElements=n,
             elementTex=None,
-            elementMask="circle",
+            elementMask=mask,
             sizes=size,
             colors=color,
             colorSpace=color_space,
@@ -121,3 +151,11 @@ class DotStim:
         on = row >= 0
         out[row[on]] = self.placement.to_pixels(self.slots.xy[i, on])
         return out
+
+
+def _rgb255(colour: Any, space: str) -> tuple[int, int, int] | None:
+    """A colour given to DotStim as 0..255, for the appearance's blend (None: not given or not rgb)."""
+    if colour is None or space not in ("rgb", "rgb255"):
+        return None
+    values = [float(c) for c in (colour if np.ndim(colour) else (colour,) * 3)]
+    return tuple(int(round((c + 1) * 127.5)) if space == "rgb" else int(round(c)) for c in values)

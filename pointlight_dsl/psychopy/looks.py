@@ -1,0 +1,43 @@
+"""[appearance] as one ElementArrayStim can draw it: a mask texture per style (docs/appearance.md).
+
+PsychoPy draws an element by sampling its mask (bilinear, GL_LINEAR) at each
+pixel's centre and alpha-blending the element's colour over what is there,
+in pixel values.  So the mask is made of the values docs/format.md §10 wants
+at a pixel centred at each texel: a disc's or square's exact coverage of a
+one-pixel box there (the shape convolved with the pixel), the Gaussian at
+that point (cut at 4 sigma).  Sampled at a pixel's centre, it gives that
+pixel's w wherever the dot lands, not a point sample of a hard edge.  With a
+monitor model the blend must be in luminance: the mask holds instead the
+alpha that puts the grey level of background + (dot - background) * w
+between the two colours, so PsychoPy's linear blend lands on it.  PsychoPy's
+own gamma handling (the window's ``gamma``, a Monitor's calibration) would
+correct these grey levels a second time: use a window without it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..backends.shapes import GAUSS_CUT, W_STEPS, Looks, coverage, quantised
+
+MASK_TEXELS = 256  # a power of two, as OpenGL textures of PsychoPy's need
+
+
+def element(looks: Looks, scale_px: float, texels: int = MASK_TEXELS) -> tuple[np.ndarray, float, tuple[int, int, int], tuple[int, int, int]]:
+    """(mask in -1..1, element side in px, dot colour, background colour as 0..255) of a one-style display."""
+    (style,) = looks.styles
+    size = style.size_px(scale_px)
+    reach = size * GAUSS_CUT if style.shape == "gaussian" else size + 1.0
+    side = 2 * (reach + 1.0)
+    u = ((np.arange(texels) + 0.5) / texels - 0.5) * side  # texel centres, px from the dot's centre
+    ux, uy = np.meshgrid(u, u)
+    w = coverage(style.shape, size, ux - 0.5, uy - 0.5)  # a pixel centred on the texel
+    table = looks.tables(3)
+    bg = table[0].astype(np.float64)
+    dot = table[W_STEPS * 1 + 0].astype(np.float64)  # one style: key q * 1 + 0
+    value = table[quantised(w)].astype(np.float64)
+    channel = int(np.argmax(np.abs(dot - bg)))
+    span = dot[channel] - bg[channel]
+    alpha = (value[..., channel] - bg[channel]) / span if span else np.zeros_like(w)
+    as_int = lambda c: tuple(int(v) for v in c)  # noqa: E731
+    return 2 * np.clip(alpha, 0.0, 1.0) - 1, side, as_int(dot), as_int(bg)
