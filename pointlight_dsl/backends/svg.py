@@ -75,6 +75,9 @@ def add_arguments(group: argparse._ArgumentGroup) -> None:
         metavar="PX",
         help=f"radius of the sample marks (default {DEFAULT_MARK_RADIUS_PX}) or, with --animate, of the dots (default {DEFAULT_DOT_RADIUS_PX})",
     )
+    group.add_argument("--dot-shape", default=None, choices=("disc", "gaussian", "square"), help="with --animate: disc, gaussian or square (default: the spec's [appearance], else disc)")
+    group.add_argument("--luminance", type=float, default=None, metavar="CD_M2", help="with --animate: the dots' luminance in cd/m2, through the spec's monitor model")
+    group.add_argument("--background-luminance", type=float, default=None, metavar="CD_M2", help="with --animate: the background's luminance in cd/m2")
     group.add_argument(
         "--sample-marks", action=argparse.BooleanOptionalAction, default=None, help="mark every sample on the plot (default on)"
     )
@@ -99,7 +102,7 @@ def render(job) -> None:
             if getattr(opts, name) is not None:
                 job.warn(f"svg: --{name.replace('_', '-')} has no effect with --animate")
         radius = _positive(opts.dot_radius, DEFAULT_DOT_RADIUS_PX, "--dot-radius")
-        text = animation(display, mapping, samples, len(t), radius, fidelity=fidelity)
+        text = animation(display, mapping, samples, len(t), radius, fidelity=fidelity, styles=_styles(display, mapping, radius, opts))
     else:
         text = plot(
             display,
@@ -135,6 +138,19 @@ def _positive(value: float | None, default: float, option: str) -> float:
     if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
         raise SpecError(Diagnostic(f"svg: {option} must be a number of px above 0, got {value!r}"))
     return float(value)
+
+
+def _styles(display: Display, mapping: PixelMapping, radius_px: float, opts):
+    from .shapes import uses_appearance
+    from .svg_looks import svg_looks
+
+    overrides = {
+        "shape": getattr(opts, "dot_shape", None),
+        "size": (radius_px, "px") if opts.dot_radius is not None else None,
+        "luminance": getattr(opts, "luminance", None),
+        "background_luminance": getattr(opts, "background_luminance", None),
+    }
+    return svg_looks(display, mapping.scale, radius_px, overrides) if uses_appearance(display, overrides) else None
 
 
 def dot_samples(display: Display, fidelity: str = "exact") -> list[tuple[np.ndarray, np.ndarray]]:
@@ -387,8 +403,11 @@ def animation(
     frames: int,
     radius_px: float = DEFAULT_DOT_RADIUS_PX,
     fidelity: str = "exact",
+    styles=None,
 ) -> str:
     """The animated preview as SVG text: white dots on black, a step per frame, looping.
+
+    ``styles`` (svg_looks.SvgLooks) draws the display's [appearance] instead.
 
     A dot always in sight has one value per frame and no keyTimes (exact
     equal steps).  A dot with visibility windows has values only for its
@@ -401,11 +420,12 @@ def animation(
     dur = f"{num6(frames / display.frame_rate_hz)}s"
     out = [
         _head(display, frames, fidelity, w, h, f"0 0 {w} {h}"),
-        f'<rect class="background" width="{w}" height="{h}" fill="#000000"/>',
+        f'<rect class="background" width="{w}" height="{h}" fill="{styles.background if styles else "#000000"}"/>',
+        *([styles.defs()] if styles and styles.defs() else []),
         # Dots leave the screen at its edges, as they did on the Terak.
         f'<clipPath id="field"><rect x="{num(ox)}" y="{num(oy)}" width="{num(s * display.field[0])}" '
         f'height="{num(s * display.field[1])}"/></clipPath>',
-        '<g clip-path="url(#field)" fill="#ffffff">',
+        '<g clip-path="url(#field)">' if styles else '<g clip-path="url(#field)" fill="#ffffff">',
     ]
     for d, dot in enumerate(display.dots):
         shown, xy = samples[d]
@@ -431,10 +451,12 @@ def animation(
                 f'keyTimes="{";".join(_key_time(e, frames) for e in edges)}" values="{";".join(states)}"/>'
             )
         first_state = "" if len(shown) == frames or shown[0] == 0 else ' visibility="hidden"'
-        out.append(
-            f'<circle class="dot" data-dot={quoteattr(dot.name)} r="{num(radius_px)}" transform="translate({_pt(p[0])})"{first_state}>'
-            f"{motion}{blink}</circle>"
+        opening, closing = styles.element(d) if styles else (f'<circle class="dot" r="{num(radius_px)}"', "</circle>")
+        # data-dot first, as it always was: a display without [appearance] keeps its bytes.
+        opening = opening.replace(' class="dot"', f' class="dot" data-dot={quoteattr(dot.name)}', 1) if styles else (
+            f'<circle class="dot" data-dot={quoteattr(dot.name)} r="{num(radius_px)}"'
         )
+        out.append(f'{opening} transform="translate({_pt(p[0])})"{first_state}>{motion}{blink}{closing}')
     out.append("</g>")
     out.append("</svg>\n")
     return "\n".join(out)
