@@ -183,3 +183,13 @@ def test_mp4_options_override_the_spec(tmp_path, pldc):
     video = mp4_frames(tmp_path, pldc, text, "--dot-shape", "square", "--radius", "2", "--dot-color", "#808080")
     mass, _ = mass_and_centroid(video[0], to_px(*CENTRES[0]), 0, 8)
     assert mass / 128 == pytest.approx(16.0, rel=0.005)
+
+
+def test_terak_says_what_it_draws_instead(tmp_path, pldc):
+    path = tmp_path / "look.toml"
+    path.write_text(spec('shape = "gaussian"\nsize = "3px"\ncolor = "black"\nbackground = "white"'))
+    r = pldc("compile", path, "--backend", "terak", "-o", tmp_path / "look.tfs")
+    assert r.code == 0, r.err
+    assert "the Terak cannot show a gaussian dot: it draws a 3x3 square block (--block-size)" in r.err
+    assert "the Terak cannot show a colour: it draws white blocks on black (the screen is one-bit)" in r.err
+    assert "the appearance's size" in r.err

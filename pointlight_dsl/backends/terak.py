@@ -294,6 +294,7 @@ def _plan(job, encoding: str | None = None) -> _Plan:
         if strict:
             raise error(message + " (--strict)", pointer="/dot")
         job.warn(message, pointer="/dot")
+    _appearance_warnings(job, display, block_px)
     fidelity = options.fidelity  # the appendix fidelity changes the frame count
     return _Plan(
         display,
@@ -390,3 +391,24 @@ def _write_fb(f, plan: _Plan, bar) -> None:
                 frames[on, row[on]] ^= line[on]
         f.write(memoryview(frames).cast("B"))
         bar.update(n)
+
+
+def _appearance_warnings(job, display, block_px: int) -> None:
+    """What of the spec's [appearance] the one-bit screen cannot show, and what it draws instead."""
+    looks = [display.appearance] if display.appearance is not None else []
+    looks += [d.appearance for d in display.dots if d.appearance is not None]
+    said = set()
+    for a in looks:
+        what = []
+        if a.shape not in (None, "square"):
+            what.append((f"a {a.shape} dot", f"a {block_px}x{block_px} square block (--block-size)"))
+        if a.size is not None:
+            what.append(("the appearance's size", f"blocks of {block_px} px (--block-size)"))
+        if a.luminance_cd_m2 is not None or a.background_luminance_cd_m2 is not None:
+            what.append(("a luminance", "white blocks on black (the screen is one-bit)"))
+        if a.color not in (None, (255, 255, 255)) or a.background not in (None, (0, 0, 0)):
+            what.append(("a colour", "white blocks on black (the screen is one-bit)"))
+        for cannot, instead in what:
+            if cannot not in said:
+                said.add(cannot)
+                job.warn(f"the Terak cannot show {cannot}: it draws {instead}", pointer="/appearance")
