@@ -193,3 +193,46 @@ def test_terak_says_what_it_draws_instead(tmp_path, pldc):
     assert "the Terak cannot show a gaussian dot: it draws a 3x3 square block (--block-size)" in r.err
     assert "the Terak cannot show a colour: it draws white blocks on black (the screen is one-bit)" in r.err
     assert "the appearance's size" in r.err
+
+
+MASKED = """pointlight = 1
+[display]
+name = "m"
+samples_per_cycle = 30
+cycles = 1
+{apparatus}
+[[figure]]
+name = "w"
+model = "walker(height=120)"
+center = [160, 120]
+manipulations = [{call}]
+"""
+
+
+def test_mask_density_becomes_a_count_that_follows_the_viewing_distance():
+    call = "\"mask(density='0.1/deg2', seed=1, region=[200, 150])\""
+    counts = {}
+    for distance in (57, 114):
+        d = compiled(MASKED.format(apparatus=f"[apparatus]\ndistance_cm = {distance}\nfield_width_cm = 32", call=call))
+        (m,) = d.manipulations
+        params = dict(m.params)
+        w_deg, h_deg = (math.degrees(2 * math.atan(cm / 2 / distance)) for cm in (20, 15))
+        assert params["dots"] == round(0.1 * w_deg * h_deg) and params["density"] == "0.1/deg2"
+        assert sum(x.name.startswith("w.mask") for x in d.dots) == params["dots"]
+        counts[distance] = params["dots"]
+    assert counts[57] > 3 * counts[114]  # a quarter of the area in deg2 at twice the distance
+
+
+@pytest.mark.parametrize(
+    "apparatus, call, words",
+    [
+        ("", "\"mask(density='1/deg2', seed=1)\"", ["needs the viewing distance", "add [apparatus]"]),
+        ("[apparatus]\ndistance_cm = 57\nfield_width_cm = 32", "\"mask(dots=3, density='1/deg2', seed=1)\"", ["give dots or density, not both"]),
+        ("", "\"mask(seed=1)\"", ["mask needs dots (a count) or density"]),
+        ("", "\"mask(density='1/cm2', seed=1)\"", ["density"]),
+    ],
+)
+def test_bad_mask_densities(apparatus, call, words):
+    message = refused(MASKED.format(apparatus=apparatus, call=call))
+    for w in words:
+        assert w in message, message

@@ -26,6 +26,7 @@ from .. import ir
 from . import manipulate
 from ..spec.apparatus import resolve_lengths
 from ..spec import appearance as looks
+from ..spec.density import resolve_densities
 from .checks import Group, check_display
 from ..columns import columns
 from ..diagnostics import Diagnostic, SpecError, pointer, short
@@ -109,6 +110,9 @@ def _compile_document(
         raise SpecError(too_many)  # too many to check one by one
     # Lengths written in degrees ("2deg") become field units by [apparatus].
     doc, length_errors = resolve_lengths(doc, file)
+    # A mask's density ("1.5/deg2") becomes its count of dots by [apparatus].
+    doc, density_errors = resolve_densities(doc, file)
+    length_errors += density_errors
     errors = length_errors + _not_at(check_finite(doc, file) + validate_document(doc, file), length_errors)
     spec_dots = doc.get("dot", []) if isinstance(doc.get("dot"), list) else []
     spec_figures = doc.get("figure", []) if isinstance(doc.get("figure"), list) else []

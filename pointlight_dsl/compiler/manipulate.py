@@ -49,6 +49,8 @@ def apply(
             elif p.kind == "region" and value is not None:
                 value = (float(value[0]), float(value[1]))
                 recorded.append((p.name, value))
+            elif p.kind == "whole" and value is None:
+                raise context.error(index, f"{m.name} needs {p.name} (a count) or density (dots per deg2, like '1.5/deg2')")
             elif p.kind in ("whole", "seed"):
                 value = int(value)
                 if p.kind == "whole":

@@ -204,11 +204,12 @@ def scramble(dots: Dots, ctx: Context, *, seed: int, place: str, region: tuple[f
 
 
 def mask(
-    dots: Dots, ctx: Context, *, dots_: int, seed: int, place: str, region: tuple[float, float] | None = None, phases: str = "random"
+    dots: Dots, ctx: Context, *, dots_: int, seed: int, place: str, region: tuple[float, float] | None = None, phases: str = "random",
+    density: str | None = None,
 ) -> Dots:
     """Adds ``dots_`` copies: mask dot i is marker floor(u_{4i}·n), centred at
     (u_{4i+1}, u_{4i+2}) of the region's box, played ahead by u_{4i+3} cycle
-    (unless phases = "same")."""
+    (unless phases = "same").  A density has become ``dots_`` already (spec/density.py): it is kept for the record."""
     if not dots:
         return dots
     box = region_box(region, ctx, (0.0, 0.0, float(ctx.field[0]), float(ctx.field[1])))

@@ -14,7 +14,7 @@ from typing import Any
 @dataclass(frozen=True)
 class Param:
     name: str
-    kind: str  # "number", "whole", "angle", "seed", "region" ([w, h]) or "choice"
+    kind: str  # "number", "whole", "angle", "seed", "region" ([w, h]), "choice" or "density" ("1.5/deg2")
     doc: str
     required: bool = True
     default: Any = None  # None for an optional parameter: its doc says what absence means
@@ -29,6 +29,7 @@ class Param:
             "seed": ["whole number"],
             "angle": ["angle"],
             "region": ["[width, height], each > 0"],
+            "density": ["dots per deg2, like '1.5/deg2'"],
             "choice": [" or ".join(repr(c) for c in self.choices)],
         }.get(self.kind, [])
         if self.minimum is not None:
@@ -155,10 +156,11 @@ MANIPULATIONS: dict[str, Manipulation] = {
         Manipulation(
             "mask",
             (
-                Param("dots", "whole", "number of mask dots added", minimum=1, maximum=MAX_ADDED),
+                Param("dots", "whole", "number of mask dots added (or give density)", required=False, minimum=1, maximum=MAX_ADDED),
                 SEED,
                 Param("region", "region", "[width, height] of a box centred on the centre; absent: the whole field", required=False),
                 Param("phases", "choice", "'random': each mask dot gets a random time offset; 'same': none", required=False, default="random", choices=("random", "same")),
+                Param("density", "density", "instead of dots: dots per square degree of the region, like '1.5/deg2' (needs [apparatus]); dots = round(density x the region's area in deg2)", required=False),
             ),
             "Adds a scrambled-walker mask: dots named <figure>.mask<i>, each moving as a marker drawn at random (with "
             "replacement), at a uniform random mean position in the region, with a random time offset unless phases = 'same'.",

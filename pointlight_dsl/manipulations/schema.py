@@ -6,6 +6,9 @@ from typing import Any
 
 from .registry import MANIPULATIONS, Param
 
+# "1.5/deg2": dots per square degree of visual angle.
+DENSITY_PATTERN = r"^\s*(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?\s*/\s*deg2\s*$"
+
 
 def _param_schema(p: Param) -> dict[str, Any]:
     if p.kind == "angle":
@@ -13,6 +16,8 @@ def _param_schema(p: Param) -> dict[str, Any]:
     elif p.kind == "region":
         positive = {"type": "number", "exclusiveMinimum": 0}
         s = {"type": "array", "prefixItems": [positive, positive], "minItems": 2, "maxItems": 2}
+    elif p.kind == "density":
+        s = {"type": "string", "pattern": DENSITY_PATTERN, "maxLength": 100}
     elif p.kind == "choice":
         s = {"enum": list(p.choices)}
     else:
