@@ -16,7 +16,7 @@ from pointlight_dsl.methods import text as methods, citations as methods_citatio
 
 GOLDEN = Path(__file__).parent / "golden" / "methods"
 REGEN = bool(os.environ.get("PLDC_REGEN_GOLDEN"))
-INPUTS = ["wheel.toml", "design.toml", "walker.toml", "../../../library/designs/walker-orientation-facing.toml"]
+INPUTS = ["wheel.toml", "design.toml", "walker.toml", "../../../library/designs/walker-orientation-facing.toml", "seen.toml", "seen-design.toml"]
 
 
 @pytest.mark.parametrize("fmt, suffix", [("md", ".md"), ("latex", ".tex")])
@@ -113,3 +113,25 @@ def test_a_reference_of_several_citations_is_split_and_each_listed_once():
     used = [methods.Use("display", "a", text, "display"), methods.Use("macro", "line", "line(amp=1)", "dot a")]
     refs = methods_citations.references(used)
     assert refs.count(macros.JOHANSSON_1973) == 1 and len(refs) == 2
+
+
+def test_a_spec_with_apparatus_and_appearance_states_every_item(pldc, monkeypatch):
+    monkeypatch.chdir(GOLDEN)
+    for name in ("seen.toml", "seen-design.toml"):
+        r = pldc("methods", name)
+        assert r.code == 0, r.err
+        assert "not stated*" not in r.out and "Everything on the checklist is stated in the spec." in r.out
+        for item in ("Dot size | σ 0.995 units (0.10°)", "Mask | scrambled-walker mask of 15 dots over 200 × 150 units (298.4 deg²), density 0.05/deg2", "each frame held for 2 refreshes", "60 cd/m²", "translating at"):
+            assert item in r.out, item
+
+
+def test_a_bare_spec_lists_what_is_missing(pldc, tmp_path):
+    spec = tmp_path / "bare.toml"
+    spec.write_text('pointlight = 1\n[display]\nname = "bare"\nsamples_per_cycle = 30\ncycles = 1\n[[figure]]\nname = "w"\nmodel = "walker()"\n')
+    r = pldc("methods", spec)
+    assert r.code == 0, r.err
+    missing = r.out.split("Not stated in the spec: ", 1)[1].split("\n", 1)[0]
+    assert missing == (
+        "view, dot shape, dot size, dot luminance, background luminance, contrast polarity, monitor refresh rate, "
+        "monitor resolution, viewing distance, monitor luminance model."
+    )

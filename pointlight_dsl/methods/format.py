@@ -29,6 +29,10 @@ def _markdown(m) -> str:
         out += [f"### Stimuli: {_md_escape(s.title)}", "", " ".join(s.paragraph), "", "| Parameter | Value |", "|---|---|"]
         out += [f"| {_md_cell(k)} | {_md_cell(v)} |" for k, v in s.table]
         out.append("")
+        if s.checklist:
+            out += ["#### Checklist", "", "| Item | In the spec |", "|---|---|"]
+            out += [f"| {_md_cell(k)} | {_md_cell(v) if v is not None else '*not stated*'} |" for k, v in s.checklist]
+            out += ["", _md_escape(_missing(s.checklist)), ""]
     out += ["### References", ""]
     out += [f"- {_md_escape(r)}" for r in m.references]
     return "\n".join(out) + "\n"
@@ -62,8 +66,18 @@ def _latex(m) -> str:
         out += [rf"\subsection*{{Stimuli: {_tex(s.title)}}}", "", _tex(" ".join(s.paragraph)), "", r"\begin{table}[ht]", r"\centering", r"\begin{tabular}{lp{0.6\linewidth}}", r"\hline", r"Parameter & Value \\", r"\hline"]
         out += [rf"{_tex(k)} & {_tex(v)} \\" for k, v in s.table]
         out += [r"\hline", r"\end{tabular}", rf"\caption{{Parameters of {_tex(s.title)}.}}", r"\end{table}", ""]
+        if s.checklist:
+            out += [r"\paragraph{Checklist}", r"\begin{itemize}"]
+            out += [r"\item " + _tex(k) + ": " + (_tex(v) if v is not None else r"\emph{not stated}") for k, v in s.checklist]
+            out += [r"\end{itemize}", _tex(_missing(s.checklist)), ""]
     out += [r"\begin{thebibliography}{" + str(len(m.references)) + "}"]
     for i, r in enumerate(m.references, 1):
         out.append(rf"\bibitem{{ref{i}}} {_tex(r)}")
     out.append(r"\end{thebibliography}")
     return "\n".join(out) + "\n"
+
+
+def _missing(items) -> str:
+    """The closing line: what a reviewer will ask for."""
+    missing = [k.lower() for k, v in items if v is None]
+    return "Not stated in the spec: " + ", ".join(missing) + "." if missing else "Everything on the checklist is stated in the spec."

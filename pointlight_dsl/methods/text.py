@@ -29,6 +29,7 @@ from ..spec.apparatus import Apparatus, from_document
 from ..spec.units import visual_angle_deg
 from ..diagnostics import Diagnostic, SpecError
 from ..spec.macros import SHUM_1981
+from .checklist import checklist
 from .citations import citation_of, references, registry, short_cite
 
 FORMATS = ("md", "latex")
@@ -172,6 +173,8 @@ class Section:
     title: str
     paragraph: list[str] = field(default_factory=list)  # sentences; `…` marks code
     table: list[tuple[str, str]] = field(default_factory=list)
+    # (item, what the spec says or None): methods/checklist.py
+    checklist: list[tuple[str, str | None]] = field(default_factory=list)
 
 
 @dataclass
@@ -218,6 +221,7 @@ def _display_section(display, doc: dict[str, Any], heading: str, speeds: tuple[N
             s.paragraph.append(f"{where} was manipulated by `{u.text}`" + (f" ({short_cite(cite)})." if cite else "."))
     s.paragraph.append(f"The displays were generated with pldc {__version__} ({short_cite(SHUM_1981)}).")
     s.table = _table(display, doc, nums, apparatus, speeds)
+    s.checklist = checklist(display, doc)
     return s, used
 
 
