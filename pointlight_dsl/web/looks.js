@@ -62,42 +62,49 @@
       for (let i = 0; i < W * H; i++) { d[4 * i] = tab[0]; d[4 * i + 1] = tab[1]; d[4 * i + 2] = tab[2]; d[4 * i + 3] = 255; }
       count = 0;
     }
-    function touch(i, key) {
-      if (acc[i] === 0) {
-        if (count === touched.length) { const t = new Int32Array(2 * count); t.set(touched); touched = t; }
-        touched[count++] = i;
-      }
-      if (key > acc[i]) acc[i] = key;
-    }
+    let ex = new Float64Array(64), ey = new Float64Array(64);
     function dot(s, cx, cy, scale) {
       const st = L.styles[s], size = st.unit === "px" ? st.size : st.size * scale;
-      const reach = st.shape === "gaussian" ? size * L.cut : size;
+      const gauss = st.shape === "gaussian", disc = st.shape === "disc";
+      const reach = gauss ? size * L.cut : size;
       const k = Math.ceil(2 * reach) + 2;
       const x0 = Math.floor(Math.min(Math.max(cx, -reach - 2), W + reach + 2) - reach);
       const y0 = Math.floor(Math.min(Math.max(cy, -reach - 2), H + reach + 2) - reach);
-      if (x0 >= W || y0 >= H || x0 + k <= 0 || y0 + k <= 0) return;
-      const s2 = size * size, cut2 = L.cut * L.cut * s2;
-      for (let ky = 0; ky < k; ky++) {
-        const row = y0 + ky;
-        if (row < 0 || row >= H) continue;
-        const dy0 = row - cy, dy1 = (row + 1) - cy, ddy = (dy0 + 0.5) * (dy0 + 0.5);
-        const ey = Math.exp(-ddy / (2 * s2));
-        for (let kx = 0; kx < k; kx++) {
-          const col = x0 + kx;
-          if (col < 0 || col >= W) continue;
-          const dx0 = col - cx, dx1 = (col + 1) - cx;
+      const c0 = Math.max(x0, 0), c1 = Math.min(x0 + k, W), r0 = Math.max(y0, 0), r1 = Math.min(y0 + k, H);
+      if (c0 >= c1 || r0 >= r1) return;
+      const s2 = size * size, two = 2 * s2, cut2 = L.cut * L.cut * s2;
+      if (gauss) {
+        // exp(-x^2/2s^2) * exp(-y^2/2s^2), as shapes.coverage: one exp a column and a row.
+        if (ex.length < k) { ex = new Float64Array(2 * k); ey = new Float64Array(2 * k); }
+        for (let col = c0; col < c1; col++) { const d = (col - cx) + 0.5; ex[col - c0] = Math.exp(-(d * d) / two); }
+        for (let row = r0; row < r1; row++) { const d = (row - cy) + 0.5; ey[row - r0] = Math.exp(-(d * d) / two); }
+      }
+      for (let row = r0; row < r1; row++) {
+        const dy0 = row - cy, dy1 = (row + 1) - cy, ddy = (dy0 + 0.5) * (dy0 + 0.5), eyr = gauss ? ey[row - r0] : 0;
+        const base = row * W;
+        for (let col = c0; col < c1; col++) {
+          const dx0 = col - cx;
           let w;
-          if (st.shape === "disc") {
+          if (gauss) {
+            const ddx = (dx0 + 0.5) * (dx0 + 0.5);
+            if (ddx + ddy > cut2) continue;
+            w = ex[col - c0] * eyr;
+          } else if (disc) {
+            const dx1 = (col + 1) - cx;
             w = quadrant(dx1, dy1, size) - quadrant(dx0, dy1, size) - quadrant(dx1, dy0, size) + quadrant(dx0, dy0, size);
             w = Math.min(Math.max(w, 0), 1);
-          } else if (st.shape === "square") {
-            w = Math.min(Math.max(Math.min(dx1, size) - Math.max(dx0, -size), 0), 1) * Math.min(Math.max(Math.min(dy1, size) - Math.max(dy0, -size), 0), 1);
           } else {
-            const ddx = (dx0 + 0.5) * (dx0 + 0.5);
-            w = ddx + ddy <= cut2 ? Math.exp(-ddx / (2 * s2)) * ey : 0;
+            const dx1 = (col + 1) - cx;
+            w = Math.min(Math.max(Math.min(dx1, size) - Math.max(dx0, -size), 0), 1) * Math.min(Math.max(Math.min(dy1, size) - Math.max(dy0, -size), 0), 1);
           }
           const q = Math.floor(w * steps + 0.5);
-          if (q > 0) touch(row * W + col, q * n + s);
+          if (q === 0) continue;
+          const i = base + col, key = q * n + s, old = acc[i];
+          if (old === 0) {
+            if (count === touched.length) { const t = new Int32Array(2 * count); t.set(touched); touched = t; }
+            touched[count++] = i;
+            acc[i] = key;
+          } else if (key > old) acc[i] = key;
         }
       }
     }

@@ -1,0 +1,123 @@
+"""What drawing the spec's [appearance] costs (docs/appearance.md).
+
+    python bench/appearance.py [--repeat N] [--size 1920x1080] [--skip-web]
+
+(a) mp4, end to end (`pldc compile --backend mp4`), of bench/mp4.py's 13 dots
+    with 3 harmonics per axis, 600 frames: Gaussian dots (sigma 3 px) and
+    [appearance] discs (radius 3 px), against the default discs in the same
+    run (goal for the Gaussians: <= 1.2x).  The runs are interleaved, so load
+    from other processes hits them alike; medians and fastest are printed.
+(b) the html player in Chromium: 1,000 Gaussian dots (sigma 2 px), the time
+    of one frame's evaluation and drawing (pointlightPlayer.seek) averaged
+    over 300 frames, against 1,000 default discs in the same browser
+    (goal: under 2 ms a frame).
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+sys.path.insert(0, str(HERE.parent / "tests"))
+
+from pointlight_dsl import cli  # noqa: E402
+
+LOOKS = {
+    "default discs": "",
+    "[appearance] discs": '[appearance]\nshape = "disc"\nsize = "3px"\n',
+    "Gaussians": '[appearance]\nshape = "gaussian"\nsize = "3px"\n',
+}
+
+
+def with_appearance(text: str, appearance: str) -> str:
+    head, first_dot, rest = text.partition("[[dot]]")
+    return head + appearance + first_dot + rest
+
+
+def mp4_bench(size: str, repeat: int, tmp: Path) -> None:
+    from mp4 import spec_text  # bench/mp4.py
+
+    specs = {}
+    for name, appearance in LOOKS.items():
+        specs[name] = tmp / f"{name.replace(' ', '-').strip('[]')}.toml"
+        specs[name].write_text(with_appearance(spec_text(10), appearance))
+    times = {name: [] for name in LOOKS}
+    for _ in range(repeat):
+        for name, spec in specs.items():
+            t = time.perf_counter()
+            status = cli.main(["compile", str(spec), "--backend", "mp4", "-o", str(tmp / "out.mp4"), "--size", size, "--quiet"])
+            if status != 0:
+                raise SystemExit(f"pldc failed with status {status}")
+            times[name].append(time.perf_counter() - t)
+    base = times["default discs"]
+    print(f"mp4, 13 dots, 600 frames at {size}, {repeat} runs each (interleaved):")
+    for name, ts in times.items():
+        print(
+            f"  {name:20s} median {statistics.median(ts):6.2f} s  fastest {min(ts):6.2f} s"
+            f"  ratio to default discs: median {statistics.median(ts) / statistics.median(base):.3f}, fastest {min(ts) / min(base):.3f}"
+        )
+
+
+def web_spec(dots: int, appearance: str) -> str:
+    rng = np.random.default_rng(28)
+    lines = ["pointlight = 1", "[display]", 'name = "bench-1000"', "samples_per_cycle = 300", "cycles = 1", "frame_rate = 60", appearance]
+    for _ in range(dots):
+        cx, cy = rng.uniform(20, 300), rng.uniform(20, 220)
+        lines += ["[[dot]]", f"center = [{cx:.3f}, {cy:.3f}]", f"x = [[1, {rng.uniform(2, 15):.3f}, {rng.uniform(0, 360):.1f}]]", f"y = [[1, {rng.uniform(2, 15):.3f}, {rng.uniform(0, 360):.1f}]]"]
+    return "\n".join(lines) + "\n"
+
+
+TIME_FRAMES = (
+    "(() => { const p = window.pointlightPlayer; p.seek(0); const t0 = performance.now();"
+    " for (let f = 1; f <= 300; f++) p.seek(f % 300); return (performance.now() - t0) / 300; })()"
+)
+
+
+def web_bench(repeat: int, tmp: Path) -> None:
+    import webdriver
+
+    pages = {}
+    for name, appearance in (("default discs", ""), ("Gaussians", '[appearance]\nshape = "gaussian"\nsize = "2px"\n')):
+        spec = tmp / f"web-{len(pages)}.toml"
+        spec.write_text(web_spec(1000, appearance))
+        out = tmp / f"web-{len(pages)}.html"
+        if cli.main(["compile", str(spec), "--backend", "html", "-o", str(out), "--size", "1280x720", "--quiet"]) != 0:
+            raise SystemExit("pldc failed")
+        pages[name] = out
+    steps = []
+    for _ in range(repeat):
+        for out in pages.values():
+            steps += [{"goto": out.as_uri() + "#frame=0"}, {"eval": TIME_FRAMES}]
+    results = webdriver.run(steps, viewport=(1300, 760))["results"]
+    per = {name: results[i :: len(pages)] for i, name in enumerate(pages)}
+    base = statistics.median(per["default discs"])
+    print("html player in Chromium, 1,000 dots at 1280x720, ms a frame (evaluation and drawing, 300 frames):")
+    for name, ms in per.items():
+        print(f"  {name:15s} median {statistics.median(ms):6.3f} ms  fastest {min(ms):6.3f} ms  ratio to default discs {statistics.median(ms) / base:.2f}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--size", default="1920x1080")
+    ap.add_argument("--skip-web", action="store_true")
+    ap.add_argument("--skip-mp4", action="store_true")
+    args = ap.parse_args(argv)
+    with tempfile.TemporaryDirectory(prefix="pldc-bench-appearance-") as tmp:
+        if not args.skip_mp4:
+            mp4_bench(args.size, args.repeat, Path(tmp))
+        if not args.skip_web:
+            web_bench(args.repeat, Path(tmp))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
