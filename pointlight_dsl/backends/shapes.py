@@ -203,6 +203,19 @@ def coverage(shape: str, size_px: float, dx0: np.ndarray, dy0: np.ndarray, dx1=N
     return np.where(ddx + ddy <= GAUSS_CUT * GAUSS_CUT * sigma2, w, 0.0)
 
 
+def _gaussian_patches(sigma_px: float, ox: np.ndarray, oy: np.ndarray, cx: np.ndarray, cy: np.ndarray, k: int) -> np.ndarray:
+    """`coverage` of a Gaussian over k x k patches, flattened (samples, k*k): one exp a column and a row."""
+    cols = ox[:, None] + np.arange(k)  # (n, k)
+    rows = oy[:, None] + np.arange(k)
+    ddx, ddy = ((cols - cx) + 0.5) ** 2, ((rows - cy) + 0.5) ** 2
+    sigma2 = sigma_px * sigma_px  # grouped as web/looks.js groups them, to the last bit
+    two = 2 * sigma2
+    ex, ey = np.exp(-ddx / two), np.exp(-ddy / two)
+    w = ey[:, :, None] * ex[:, None, :]  # (n, row, col), as ex * ey: the product commutes exactly
+    inside = (ddy[:, :, None] + ddx[:, None, :]) <= GAUSS_CUT * GAUSS_CUT * sigma2
+    return np.where(inside, w, 0.0).reshape(len(ox), k * k)
+
+
 def quantised(w: np.ndarray) -> np.ndarray:
     """w to steps of 1/W_STEPS, halves up (as JavaScript's Math.round)."""
     return np.floor(w * W_STEPS + 0.5).astype(np.int64)
@@ -253,8 +266,11 @@ class ShapeRenderer:
             oy = np.floor(c[:, 1] - reach).astype(np.int64)
             cols, rows = ox[:, None] + kx, oy[:, None] + ky
             cx, cy = c[:, 0:1], c[:, 1:2]
-            # Each edge from the centre as the html player computes it: (col + 1) - cx, not (col - cx) + 1.
-            w = coverage(look.shape, size, cols - cx, rows - cy, (cols + 1) - cx, (rows + 1) - cy)
+            if look.shape == "gaussian":
+                w = _gaussian_patches(size, ox, oy, cx, cy, k)
+            else:
+                # Each edge from the centre as the html player computes it: (col + 1) - cx, not (col - cx) + 1.
+                w = coverage(look.shape, size, cols - cx, rows - cy, (cols + 1) - cx, (rows + 1) - cy)
             q = quantised(w)
             keep = (q > 0) & (cols >= 0) & (cols < self.width) & (rows >= 0) & (rows < self.height)
             which = np.broadcast_to(sel[:, None], keep.shape)[keep]
@@ -264,6 +280,8 @@ class ShapeRenderer:
         if not out_s:
             empty = np.zeros(0, dtype=np.int64)
             return empty, empty, empty
+        if len(out_s) == 1:  # one style: already in sample order
+            return out_s[0], out_i[0], out_k[0]
         s_, i_, k_ = np.concatenate(out_s), np.concatenate(out_i), np.concatenate(out_k)
         order = np.argsort(s_, kind="stable")
         return s_[order], i_[order], k_[order]
