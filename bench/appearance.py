@@ -10,7 +10,8 @@
 (b) the html player in Chromium: 1,000 Gaussian dots (sigma 2 px), the time
     of one frame's evaluation and drawing (pointlightPlayer.seek) averaged
     over 300 frames, against 1,000 default discs in the same browser
-    (goal: under 2 ms a frame).
+    (goal: under 2 ms a frame), and a bare loop over as many pixels that
+    shows the machine's pace in the same run (a loaded machine slows all).
 """
 
 from __future__ import annotations
@@ -81,6 +82,16 @@ TIME_FRAMES = (
 )
 
 
+# The machine's pace in the same browser: a bare loop that touches as many
+# pixels as 1,000 Gaussian dots of sigma 2 px (18 x 18 patches), no arithmetic.
+BARE_LOOP = (
+    "(() => { const W = 1280, acc = new Int32Array(W * 720); const t0 = performance.now();"
+    " for (let f = 0; f < 20; f++) { for (let d = 0; d < 1000; d++) { const x0 = (d * 37) % 1200, y0 = (d * 91) % 700;"
+    " for (let r = 0; r < 18; r++) { const b = (y0 + r) * W; for (let c = 0; c < 18; c++) { const i = b + x0 + c, k = (r * c) | 0;"
+    " if (k > acc[i]) acc[i] = k; } } } acc.fill(0); } return (performance.now() - t0) / 20; })()"
+)
+
+
 def web_bench(repeat: int, tmp: Path) -> None:
     import webdriver
 
@@ -96,8 +107,11 @@ def web_bench(repeat: int, tmp: Path) -> None:
     for _ in range(repeat):
         for out in pages.values():
             steps += [{"goto": out.as_uri() + "#frame=0"}, {"eval": TIME_FRAMES}]
+        steps.append({"eval": BARE_LOOP})
     results = webdriver.run(steps, viewport=(1300, 760))["results"]
-    per = {name: results[i :: len(pages)] for i, name in enumerate(pages)}
+    runs = [results[i : i + len(pages) + 1] for i in range(0, len(results), len(pages) + 1)]
+    per = {name: [r[i] for r in runs] for i, name in enumerate(pages)}
+    per["bare loop (pace)"] = [r[-1] for r in runs]
     base = statistics.median(per["default discs"])
     print("html player in Chromium, 1,000 dots at 1280x720, ms a frame (evaluation and drawing, 300 frames):")
     for name, ms in per.items():
