@@ -36,7 +36,7 @@ from .diagnostics import Diagnostic, SpecError
 from .evaluate import iter_positions, iter_visible, sample_times
 from .evaluate import visibility as _visibility
 from .evaluate import positions as _positions
-from .ir import Component, Display, Dot
+from .ir import Appearance, Component, Display, Dot, Monitor
 from .raster import PixelMapping
 
 __all__ = [
@@ -54,6 +54,8 @@ __all__ = [
     "Display",
     "Dot",
     "Component",
+    "Appearance",
+    "Monitor",
     "PixelMapping",
     "SpecError",
     "Diagnostic",
