@@ -25,6 +25,8 @@ from . import figures as figs
 from .. import ir
 from . import manipulate
 from ..spec.apparatus import resolve_lengths
+from ..spec import appearance as looks
+from ..spec.density import resolve_densities
 from .checks import Group, check_display
 from ..columns import columns
 from ..diagnostics import Diagnostic, SpecError, pointer, short
@@ -108,6 +110,9 @@ def _compile_document(
         raise SpecError(too_many)  # too many to check one by one
     # Lengths written in degrees ("2deg") become field units by [apparatus].
     doc, length_errors = resolve_lengths(doc, file)
+    # A mask's density ("1.5/deg2") becomes its count of dots by [apparatus].
+    doc, density_errors = resolve_densities(doc, file)
+    length_errors += density_errors
     errors = length_errors + _not_at(check_finite(doc, file) + validate_document(doc, file), length_errors)
     spec_dots = doc.get("dot", []) if isinstance(doc.get("dot"), list) else []
     spec_figures = doc.get("figure", []) if isinstance(doc.get("figure"), list) else []
@@ -145,6 +150,9 @@ def _compile_document(
         raise SpecError(sorted(errors, key=_document_order))
     meta = doc["display"]
     field = tuple(float(v) for v in meta.get("field", (320, 240)))
+    appearance, dot_looks, figure_looks, monitor, errors = looks.appearance_of(doc, field, file)
+    if errors:
+        raise SpecError(sorted(errors, key=_document_order))
     v, m = meta["samples_per_cycle"], meta["cycles"]
     endpoint = meta.get("endpoint", True)
     limit = max_samples if max_samples is not None else max_samples_default()
@@ -208,6 +216,7 @@ def _compile_document(
     dots = list(dots)
     if tuple(dots) != before:
         groups = _regroup(dots, groups, before)
+    dots = looks.assign(dots, appearance, dot_looks, figure_looks)
     display = ir.normalise(
         ir.Display(
             name=meta["name"],
@@ -221,6 +230,8 @@ def _compile_document(
             field=field,
             dots=tuple(dots),
             manipulations=applied,
+            appearance=appearance,
+            monitor=monitor,
         )
     )
     samples = sum(_frames_shown(d.visible, n_frames) for d in display.dots)

@@ -16,6 +16,7 @@ from typing import Any
 from .units import LENGTH_PATTERN, is_length_param
 from .apparatus import SCHEMA as APPARATUS_SCHEMA
 from .invariants import schema as invariant_schema
+from .appearance import DOT_SCHEMA as DOT_APPEARANCE_SCHEMA, SCHEMA as APPEARANCE_SCHEMA
 from .macros import MACROS, Param
 from ..manipulations.schema import manipulation_call, manipulations_list
 from ..models import MODELS, ModelParam
@@ -196,6 +197,7 @@ def _figure_defs() -> dict[str, Any]:
                 "drift": _pair("Added translation in field units per cycle, on the screen (after the view)."),
                 "phase": dict(ANGLE, description="Time offset of the whole figure, as a dot's phase."),
                 "manipulations": {"$ref": "#/$defs/manipulations", "description": "Applied in order about the figure's center, after its view (docs/manipulations.md)."},
+                "appearance": {"$ref": "#/$defs/dot_appearance"},
             },
         },
         "figure_dot": {
@@ -212,6 +214,7 @@ def _figure_defs() -> dict[str, Any]:
                 "phase": dict(ANGLE, description="Time offset of the dot, in degrees of the fundamental (or with a unit)."),
                 "drift": dict(xyz, description="Linear motion [vx, vy] or [vx, vy, vz] in figure units per cycle (before the view)."),
                 "visible": {"$ref": "#/$defs/visible"},
+                "appearance": {"$ref": "#/$defs/dot_appearance"},
             },
         },
         "view": {
@@ -268,6 +271,7 @@ def build_schema() -> dict[str, Any]:
             "figure": {"type": "array", "minItems": 1, "maxItems": MAX_ITEMS, "items": {"$ref": "#/$defs/figure"}},
             "apparatus": APPARATUS_SCHEMA,
             "invariant": {"type": "array", "maxItems": MAX_ITEMS, "items": invariant_schema(), "description": "What the display promises (docs/format.md §8); checked by the library's tests, ignored by the compiler."},
+            "appearance": APPEARANCE_SCHEMA,
         },
         "$defs": {
             "display": {
@@ -327,8 +331,10 @@ def build_schema() -> dict[str, Any]:
                     "phase": dict(ANGLE, description="Time offset of the whole dot, in degrees of the fundamental (or with a unit)."),
                     "drift": _pair("Linear motion [vx, vy] in field units per cycle: x = cx + vx t + the components."),
                     "visible": {"$ref": "#/$defs/visible"},
+                    "appearance": {"$ref": "#/$defs/dot_appearance"},
                 },
             },
+            "dot_appearance": DOT_APPEARANCE_SCHEMA,
             "components": {"type": "array", "maxItems": MAX_ITEMS, "items": {"$ref": "#/$defs/component"}},
             "component": {
                 "description": "amp * sin(2 pi (freq t + phase)): a table, or the appendix's triplet [freq, amp, phase].",
