@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 DEFAULT_HARMONICS = 4
-MIN_CYCLES = 3.0  # a period found from the data must fit this many times in the window
+MIN_CYCLES = 2.0  # a period found from the data must fit this many times in the window
 
 
 def times(frames: int, period_frames: float) -> np.ndarray:
@@ -61,7 +61,7 @@ def _groups(valid: np.ndarray) -> list[np.ndarray]:
     return [np.array(cols) for cols in keys.values()]
 
 
-def solve(y: np.ndarray, period_frames: float, harmonics: int, drift: bool = True) -> tuple[np.ndarray, np.ndarray, float, float]:
+def solve(y: np.ndarray, period_frames: float, harmonics: int, drift: bool = True, t_cycles=None) -> tuple[np.ndarray, np.ndarray, float, float]:
     """Least-squares coefficients (2+2K, columns) and residuals (frames, columns).
 
     NaN samples are left out; a column with fewer valid samples than
@@ -69,15 +69,16 @@ def solve(y: np.ndarray, period_frames: float, harmonics: int, drift: bool = Tru
     solve is a Householder QR of the design (backward stable; the basis is
     well conditioned), one for every group of columns with the same gaps.
     """
-    return solve_parts(y, period_frames, harmonics, drift)[:4]
+    return solve_parts(y, period_frames, harmonics, drift, t_cycles)[:4]
 
 
-def solve_parts(y: np.ndarray, period_frames: float, harmonics: int, drift: bool):
+def solve_parts(y: np.ndarray, period_frames: float, harmonics: int, drift: bool, t_cycles=None):
     """`solve`, and for data without gaps fitted with drift the energy the
-    harmonics explain beyond mean and drift (else None)."""
+    harmonics explain beyond mean and drift (else None).  ``t_cycles`` gives
+    each frame's time in cycles (a warped time base); default frame / period."""
     y = np.asarray(y, dtype=np.float64)
     frames, columns = y.shape
-    a, mid, half = design(times(frames, period_frames), harmonics, drift)
+    a, mid, half = design(times(frames, period_frames) if t_cycles is None else np.asarray(t_cycles, dtype=np.float64), harmonics, drift)
     keep = np.ones(a.shape[1], dtype=bool)
     keep[1] = drift
     a = a[:, keep]
@@ -146,12 +147,31 @@ def trend_rss(y: np.ndarray) -> float:
     return float(np.sum(np.where(n > 0, np.maximum(out, 0.0), 0.0)))
 
 
-def explained_share(y: np.ndarray, resid: np.ndarray, period_frames: float) -> float:
-    """Share of the variance about mean + drift that the fit explains, all columns pooled."""
-    total = trend_rss(y)
+def explained_share(y: np.ndarray, resid: np.ndarray, period_frames: float, drift: bool = True) -> float:
+    """Share, in [0, 1], of the variance about mean + drift (about the mean
+    with ``drift=False``) that the fit explains, all columns pooled.
+
+    The fit holds that trend, so it cannot do worse than it; rounding can
+    push the ratio a hair past either end, hence the clamp.
+    """
+    return share(raw_share(y, resid, drift))
+
+
+def raw_share(y: np.ndarray, resid: np.ndarray, drift: bool = True) -> float:
+    """1 - RSS / RSS of the trend alone, unclamped (negative: worse than the trend)."""
+    if drift:
+        total = trend_rss(y)
+    else:
+        with np.errstate(invalid="ignore"):
+            total = _sumsq(np.where(np.isfinite(y), y - np.nanmean(y, axis=0), np.nan))
     if total <= 0:
         return 1.0
     return 1.0 - _sumsq(resid) / total
+
+
+def share(v: float) -> float:
+    """A share clamped to [0, 1] (NaN as 0)."""
+    return float(min(max(v, 0.0), 1.0)) if v == v else 0.0
 
 
 def _sumsq(r: np.ndarray) -> float:

@@ -20,7 +20,9 @@ import numpy as np
 
 from . import basis, solve
 from .period import find_period, search_columns
+from . import pace
 from . import spec as S
+from .report import comments, report, table, warn
 from ..diagnostics import Diagnostic, SpecError
 from ..output import Outputs
 from ..spec.schema import NAME_PATTERN
@@ -38,7 +40,7 @@ def add_arguments(parser: argparse.ArgumentParser, command: str) -> None:
     group.add_argument("--marker-set", metavar="NAME", help="map the recording's joints to a figure's markers: walker13")
     group.add_argument("--map", metavar="FILE.toml", help="a marker map of your own (see docs/fit.md)")
     parser.add_argument("--end-sites", action="store_true", help="BVH: keep the end sites as markers too")
-    parser.add_argument("--frames", metavar="A:B", help="the window: frames A to B-1, counted from 0 (default: all)")
+    parser.add_argument("--frames", metavar="A:B|auto", help="the window: frames A to B-1, counted from 0 (default: all); 'auto': the longest run of alike cycles")
     parser.add_argument("--period", type=_positive, metavar="FRAMES", help="the period in frames (fractional allowed); default: found from the data")
     parser.add_argument("--harmonics", "-K", type=int, metavar="K", help=f"harmonics per axis (default {basis.DEFAULT_HARMONICS}; with --tolerance, the most to try)")
     parser.add_argument("--tolerance", type=_positive, metavar="T", help="per axis the smallest K whose RMS error is <= T field units")
@@ -48,6 +50,8 @@ def add_arguments(parser: argparse.ArgumentParser, command: str) -> None:
     parser.add_argument("--name", metavar="NAME", help="display name (default: from the file name)")
     parser.add_argument("--report", metavar="FILE.json", help="also write the report as JSON, with the K-vs-RMS curve")
     parser.add_argument("--plot", metavar="FILE.svg", help="also write an SVG of recorded and fitted trajectories")
+    parser.add_argument("--warp", action="store_true", help="fit on a warped time base: each cycle mapped onto one common cycle (a walk that changes pace)")
+    parser.add_argument("--in-place", action="store_true", help="leave the drift out of the spec: the figure walks on the spot (a treadmill)")
     parser.add_argument("--quiet", "-q", action="store_true", help="no table and no warnings")
 
 
@@ -77,11 +81,16 @@ def run(args: argparse.Namespace, command: str) -> int:
         rec = M.map_file(rec, args.map)
     if args.markers:
         rec = M.select(rec, [m.strip() for m in args.markers.split(",") if m.strip()])
-    first, end = _window(args.frames, rec)
+    why = None
+    if args.frames is not None and args.frames.strip() == "auto":
+        first, end, why = auto_window(rec, args)
+    else:
+        first, end = _window(args.frames, rec)
     result = fit_recording(rec, first, end, args, field)
+    result["window_why"] = why
     _write(args, result)
     if not args.quiet:
-        _warn(result)
+        warn(result)
         stream = sys.stderr if args.output == "-" else sys.stdout
         stream.write(table(result))
     return 0
@@ -114,6 +123,51 @@ def _window(text: str | None, rec) -> tuple[int, int]:
     return first, end
 
 
+def auto_window(rec, args) -> tuple[int, int, str]:
+    """--frames auto: the longest run of alike cycles (pace.steady_window).
+
+    The common cycle is learnt where the recording may be periodic (the
+    whole, and windows of a half, a third and a quarter of it, each with its
+    own period), then tracked over the whole recording cycle by cycle; the
+    longest run of alike cycles any of them finds wins.  Frames at the
+    window's ends that jump (a reference pose) are left out.
+    """
+    k = args.harmonics or basis.DEFAULT_HARMONICS
+    ys = search_columns(rec.xyz)
+    pairs = column_pairs(rec.markers, rec.dims)
+    n = rec.frames
+    seeds = [(0, n)]
+    for length in (n // 2, n // 3, n // 4):
+        if length >= 24:
+            seeds += [(a, a + length) for a in range(0, n - length + 1, max(1, length // 2))]
+    best = None
+    for first, end in seeds:
+        try:
+            period = float(args.period) if args.period else find_period(ys[first:end], k, pairs=pairs).period_frames
+        except ValueError:
+            continue
+        cycles, _ = pace.track(ys, period, max(1, min(k, solve.nyquist_harmonics(period))), template=(first, end))
+        window = pace.steady_window(cycles)
+        if window is not None and (best is None or window[1] - window[0] > best[0][1] - best[0][0]):
+            best = (window, period, (first, end))
+    if best is None:
+        raise SpecError(
+            Diagnostic(
+                f"--frames auto: no two cycles in a row are alike (periods within {100 * pace.PERIOD_SPREAD:g}%, amplitudes within {100 * pace.AMPLITUDE_SPREAD:g}%, the common cycle explaining {100 * pace.TEMPLATE_SHARE:g}% of each)",
+                file=rec.source,
+                hint="give the window with --frames A:B",
+            )
+        )
+    (first, end), period, seed = best
+    first, end = pace.trim_jumps(ys, first, end)
+    why = (
+        f"--frames auto: frames {first}:{end} are the longest run of alike cycles (each cycle's period within {100 * pace.PERIOD_SPREAD:g}% "
+        f"and amplitude within {100 * pace.AMPLITUDE_SPREAD:g}% of the run's median, the common cycle explaining at least {100 * pace.TEMPLATE_SHARE:g}% of each; "
+        f"cycles of {period:.6g} frames learnt from frames {seed[0]}:{seed[1]})"
+    )
+    return first, end, why
+
+
 def fit_recording(rec, first: int, end: int, args, field) -> dict:
     """Everything the outputs need, as plain values and arrays."""
     xyz = rec.xyz[first:end]
@@ -134,7 +188,7 @@ def fit_recording(rec, first: int, end: int, args, field) -> dict:
         try:
             # Searched with the harmonics asked for: a shorter search would
             # bias the period of a motion that has more.
-            found = find_period(search_columns(xyz), k_search)
+            found = find_period(search_columns(xyz), k_search, pairs=column_pairs(rec.markers, dims))
         except ValueError as e:
             raise SpecError(
                 Diagnostic(f"cannot find a period in frames {first}:{end} ({frames} frames): {e}", file=rec.source, hint="give it with --period FRAMES")
@@ -155,7 +209,7 @@ def fit_recording(rec, first: int, end: int, args, field) -> dict:
     if dims == 3:
         axes, how = S.orient(xyz, drift_frame, up)
         model = np.einsum("fmd,ed->fme", xyz, axes)
-        origin, scale = S.place(model, axes @ drift_frame, field, args.scale)
+        origin, scale = S.place(model, axes @ drift_frame, field, args.scale, travel=not args.in_place)
         field_xyz = scale * (model - origin)
         offset = -scale * origin
     elif rec.units == "field" and args.scale is None:
@@ -163,16 +217,20 @@ def fit_recording(rec, first: int, end: int, args, field) -> dict:
         field_xyz = xyz.copy()
     else:
         how = "as recorded (x right, y up)"
-        origin, scale = S.place(xyz, drift_frame, field, args.scale)
+        origin, scale = S.place(xyz, drift_frame, field, args.scale, travel=not args.in_place)
         field_xyz = scale * (xyz - origin) + center
         offset = center - scale * origin
     cols = field_xyz.reshape(frames, -1)
+    # Each cycle's start, tracked from the data: the per-cycle periods, and
+    # the warped time base that --warp fits on (starting where the window does).
+    cycles, phase = pace.track(search_columns(xyz), period, max(1, min(k, basis.DEFAULT_HARMONICS)))
+    t = basis.times(frames, period) if not args.warp else phase - phase[0]
     common = None
     if dims == 3:
         # One drift for the whole figure: the markers travel together.
-        first_fit = solve.fit(cols, period, min(k, basis.DEFAULT_HARMONICS))
+        first_fit = solve.fit(cols, period, min(k, basis.DEFAULT_HARMONICS), t_cycles=t)
         common = np.nanmean(first_fit.drift_per_cycle.reshape(markers, dims), axis=0)
-        cols = cols - basis.times(frames, period)[:, None] * np.tile(common, markers)[None, :]
+        cols = cols - t[:, None] * np.tile(common, markers)[None, :]
     unknowns = (2 if dims == 2 else 1) + 2 * k
     short = int(np.argmin(counts))
     if counts[short] < unknowns and args.tolerance is None:
@@ -183,17 +241,17 @@ def fit_recording(rec, first: int, end: int, args, field) -> dict:
                 hint="give fewer --harmonics or a longer window",
             )
         )
-    fitted = solve.fit(cols, period, k, args.tolerance, drift=dims == 2)
+    fitted = solve.fit(cols, period, k, args.tolerance, drift=dims == 2, t_cycles=t)
     if not (np.isfinite(fitted.mean).all() and np.isfinite(fitted.sin).all()):
         raise SpecError(Diagnostic(f"frames {first}:{end} hold too few samples to fit", file=rec.source, hint="give fewer --harmonics or a longer window"))
-    t = basis.times(frames, period)
     resid = cols - fitted.evaluate(t)
+    raw_share = basis.raw_share(cols, resid, drift=dims == 2)
     err = np.sqrt(np.nansum(resid.reshape(frames, markers, dims) ** 2, axis=2))
     err[~np.isfinite(resid.reshape(frames, markers, dims)).all(axis=2)] = np.nan
     height = S.figure_height(field_xyz)
     curve_top = max(8, int(fitted.harmonics.max()))
     curve_top = min(curve_top, top)
-    curve = [_position_rms(basis.solve(cols, period, kk, dims == 2)[1], markers, dims) for kk in range(1, curve_top + 1)]
+    curve = [_position_rms(basis.solve(cols, period, kk, dims == 2, t)[1], markers, dims) for kk in range(1, curve_top + 1)]
     suggestion = None
     if fitted.explained < solve.PERIODIC_EXPLAINED and rec.frames >= 48:
         # Windows of the whole recording, not of this window only.
@@ -205,135 +263,22 @@ def fit_recording(rec, first: int, end: int, args, field) -> dict:
         curve=curve, suggestion=suggestion, field=field, common=common, center=center,
         field_xyz=field_xyz, model_fit=fitted.evaluate(t) + (t[:, None] * np.tile(common, markers)[None, :] if common is not None else 0.0),
         name=args.name or S.display_name(rec.source), axes=axes, offset=offset,
+        cycles=cycles, warp=pace.warp_size(phase, period), warped=bool(args.warp), in_place=bool(args.in_place),
+        raw_share=raw_share, window_why=None,
     )  # fmt: skip
+
+
+def column_pairs(markers, dims: int) -> list[tuple[int, int]]:
+    """Columns (marker x axis) of every left/right pair of markers, axis by axis."""
+    from .recordings.markers import left_right_pairs
+
+    return [(a * dims + d, b * dims + d) for a, b in left_right_pairs(markers) for d in range(dims)]
 
 
 def _position_rms(resid: np.ndarray, markers: int, dims: int) -> float:
     """RMS of the markers' position errors (the distance, all axes at once)."""
     e2 = np.sum(resid.reshape(resid.shape[0], markers, dims) ** 2, axis=2)
     return float(np.sqrt(np.nanmean(e2)))
-
-
-def _marker_rows(r: dict) -> list[dict]:
-    rows = []
-    fitted, h = r["fit"], r["height"] or 1.0
-    dims = r["dims"]
-    for m, name in enumerate(r["rec"].markers):
-        e = r["err"][:, m]
-        rms = float(np.sqrt(np.nanmean(e * e))) if np.isfinite(e).any() else float("nan")
-        mx = float(np.nanmax(e)) if np.isfinite(e).any() else float("nan")
-        rows.append(
-            dict(
-                marker=name,
-                rms_field=rms,
-                max_field=mx,
-                rms_percent_height=100 * rms / h,
-                max_percent_height=100 * mx / h,
-                rms_recording=rms / r["scale"],
-                max_recording=mx / r["scale"],
-                samples=int(np.isfinite(e).sum()),
-                harmonics={a: int(fitted.harmonics[m * dims + i]) for i, a in enumerate("xyz"[:dims])},
-            )
-        )
-    return rows
-
-
-def _overall(r: dict) -> tuple[float, float]:
-    e = r["err"]
-    return float(np.sqrt(np.nanmean(e * e))), float(np.nanmax(e))
-
-
-def _units(r: dict) -> str:
-    return r["rec"].units or "recording units"
-
-
-def comments(r: dict) -> list[str]:
-    from .._version import __version__
-
-    rec, rms = r["rec"], _overall(r)
-    p, rate = r["period"], rec.rate_hz
-    how = "found from the data" if r["found"] else "given (--period)"
-    k = f"K = {r['k']}" if r["tolerance"] is None else f"per axis the smallest K <= {r['k']} with RMS <= {r['tolerance']:g} (used {int(r['fit'].harmonics.min())}..{int(r['fit'].harmonics.max())})"
-    return [
-        f"Fitted by pldc fit {__version__}: mean + drift + harmonics of one period, least squares.",
-        f"source: {Path(rec.source).name} ({rec.kind}, {rec.frames} frames at {rate:g} Hz, {rec.dims}D, {len(rec.markers)} markers)",
-        f"sha256: {rec.sha256}",
-        f"window: frames {r['first']}:{r['end']} (from 0, end excluded; {r['frames']} frames, {(r['frames'] - 1) / p:.4g} cycles)",
-        f"period: {p:.10g} frames ({p / rate:.6g} s), {how}; the harmonics explain {100 * r['fit'].explained:.1f}% of the motion about its drift",
-        f"harmonics: {k}",
-        f"RMS error: {rms[0]:.6g} field units ({100 * rms[0] / (r['height'] or 1):.3g}% of the figure's height), max {rms[1]:.6g}",
-        f"scale: {r['scale']:.6g} field units per {_units(r).rstrip('s') if _units(r).endswith('units') else _units(r)}; up {r['up']}; forward: {r['how']}",
-        "",
-    ]
-
-
-def report(r: dict) -> dict:
-    rms, mx = _overall(r)
-    rec = r["rec"]
-    out = {
-        "source": Path(rec.source).name,
-        "sha256": rec.sha256,
-        "kind": rec.kind,
-        "rate_hz": rec.rate_hz,
-        "window": [r["first"], r["end"]],
-        "period_frames": r["period"],
-        "period_s": r["period"] / rec.rate_hz,
-        "period_found": r["found"] is not None,
-        "explained": r["fit"].explained,
-        "periodic": r["fit"].explained >= solve.PERIODIC_EXPLAINED,
-        "harmonics": r["k"],
-        "tolerance": r["tolerance"],
-        "scale_field_per_unit": r["scale"],
-        "recording_units": _units(r),
-        "figure_height_field": r["height"],
-        "rms_field": rms,
-        "max_field": mx,
-        "rms_percent_height": 100 * rms / (r["height"] or 1),
-        # Recording to field: field = scale * axes @ p + offset (then, in 3D,
-        # the figure's center is added and the view applied).
-        "transform": {"scale": r["scale"], "axes": r["axes"].tolist(), "offset": r["offset"].tolist(), "forward": r["how"], "up": r["up"]},
-        "markers": _marker_rows(r),
-        "rms_curve": [{"harmonics": i + 1, "rms_field": v} for i, v in enumerate(r["curve"])],
-    }
-    if r["suggestion"]:
-        a, b, share = r["suggestion"]
-        out["suggested_window"] = {"frames": [a, b], "explained": share}
-    return out
-
-
-def table(r: dict) -> str:
-    rows = _marker_rows(r)
-    dims = r["dims"]
-    width = max(6, *(len(x["marker"]) for x in rows))
-    head = f"{'marker':<{width}}  {'RMS':>9}  {'max':>9}  {'RMS %h':>7}  {'max %h':>7}  K ({'/'.join('xyz'[:dims])})"
-    lines = [f"pldc fit: {Path(r['rec'].source).name}, frames {r['first']}:{r['end']}, period {r['period']:.6g} frames; errors in field units and % of the figure's height ({r['height']:.4g})", head]
-    for x in rows:
-        ks = "/".join(str(v) for v in x["harmonics"].values())
-        lines.append(f"{x['marker']:<{width}}  {x['rms_field']:9.4g}  {x['max_field']:9.4g}  {x['rms_percent_height']:7.3g}  {x['max_percent_height']:7.3g}  {ks}")
-    rms, mx = _overall(r)
-    lines.append(f"{'all':<{width}}  {rms:9.4g}  {mx:9.4g}  {100 * rms / (r['height'] or 1):7.3g}  {100 * mx / (r['height'] or 1):7.3g}")
-    lines.append(f"({1 / r['scale']:.4g} {_units(r)} per field unit)")
-    return "\n".join(lines) + "\n"
-
-
-def _warn(r: dict) -> None:
-    found = r["found"]
-    if found is not None and found.period_frames >= 0.999 * found.max_period_frames:
-        msg = f"the period found, {found.period_frames:.6g} frames, is the longest that frames {r['first']}:{r['end']} allow ({basis.MIN_CYCLES:g} cycles in the window)"
-        print(str(Diagnostic(msg, file=r["rec"].source, hint="give a longer window, or the period with --period", severity="warning")), file=sys.stderr)
-    share = r["fit"].explained
-    if share >= solve.PERIODIC_EXPLAINED:
-        return
-    msg = f"frames {r['first']}:{r['end']} do not look periodic: the harmonics explain only {100 * share:.0f}% of the motion about its drift"
-    hint = None
-    s = r["suggestion"]
-    if s and s[2] > share:
-        hint = f"try --frames {s[0]}:{s[1]} (explains {100 * s[2]:.0f}%)"
-    elif s:
-        hint = "no window of a half, a third or a quarter of the recording does better"
-    if s and s[2] > share and (s[0], s[1]) == (r["first"], r["end"]):
-        hint = None
-    print(str(Diagnostic(msg, file=r["rec"].source, hint=hint, severity="warning")), file=sys.stderr)
 
 
 def _write(args, r: dict) -> None:
@@ -348,7 +293,7 @@ def _write(args, r: dict) -> None:
         field=r["field"],
         comments=comments(r),
     )
-    text = S.spec_text(parts, r["rec"].markers, r["fit"], r["dims"], r["rec"].segments, r["center"], r["common"])
+    text = S.spec_text(parts, r["rec"].markers, r["fit"], r["dims"], r["rec"].segments, r["center"], None if r["in_place"] else r["common"], in_place=r["in_place"])
     with Outputs(None if args.output == "-" else Path(args.output)) as out:
         with out.open() as f:
             f.write(text.encode())

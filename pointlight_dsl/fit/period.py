@@ -16,12 +16,31 @@ from .basis import DEFAULT_HARMONICS, MIN_CYCLES, design, explained_share, rss, 
 
 
 @dataclass(frozen=True)
+class Candidate:
+    """A period the search weighed: its held-out error (mean square per sample,
+    blocks of the window predicted from the rest) with ``harmonics`` harmonics,
+    the number that keeps every candidate's model within one frequency band."""
+
+    period_frames: float
+    held_out: float
+    harmonics: int
+
+
+@dataclass(frozen=True)
 class PeriodSearch:
     period_frames: float
     coarse_period_frames: float
-    explained: float  # share explained by the K-harmonic fit at the period found
+    explained: float  # share explained by the K-harmonic fit at the period found, in [0, 1]
     min_period_frames: float
     max_period_frames: float
+    candidates: tuple[Candidate, ...] = ()  # every period weighed, best held-out error first
+    close: tuple[Candidate, ...] = ()  # others (not multiples of the period) within CLOSE of its held-out error
+    swap: float | None = None  # left/right pairs: how well they swap across half the period (see `swap_ratio`)
+
+
+HELD_OUT_BLOCKS = 6  # the window is cut into this many blocks, each predicted from the others
+PARSIMONY = 0.05  # a period's divisor is taken when its held-out error is within this share of the period's
+CLOSE = 0.15  # another candidate this close in held-out error is named in a warning
 
 
 def spectrum(y: np.ndarray, pad: int = 4) -> tuple[np.ndarray, np.ndarray]:
@@ -83,19 +102,27 @@ def find_period(
     harmonics: int = DEFAULT_HARMONICS,
     min_period_frames: float | None = None,
     max_period_frames: float | None = None,
+    pairs: list[tuple[int, int]] | None = None,
 ) -> PeriodSearch:
     """The one fundamental period (frames, fractional) that best explains y.
 
-    1. Coarse: a harmonic-sum spectrum over candidate fundamentals between
-       the bounds (default 2K + 1 frames, at least 4, to a third of the
-       window: at least three cycles, or a period is hardly evidenced).
-    2. Golden-section search of the K-harmonic residual over two spectral
-       bins either side of it, then Gauss-Newton steps on the residual
+    1. Candidates: the peaks of a harmonic-sum spectrum between the bounds
+       (default 2K + 1 frames, at least 4, to half the window: two cycles
+       at least), each with its half and its double; with ``pairs`` (column
+       pairs of left and right markers) also the peaks of the spectrum of
+       their differences, whose fundamental is the stride (across half a
+       stride left and right swap, so the difference changes sign).
+    2. Each refined: golden-section search of the residual over two
+       spectral bins either side, then Gauss-Newton steps on the residual
        vector (variable projection), which reach the exact period of exact
        data to rounding.
-    3. A period's multiples explain all that it does, so the maximum may be
-       a multiple of the true period: P/m (m = 2..6) is taken instead when
-       the longer period's extra harmonics explain no more than noise would.
+    3. Chosen by held-out error: every candidate gets the harmonics that
+       reach one common top frequency (K harmonics of the spectrum's best
+       peak), so a period and its double describe the same band and differ
+       only in what the double adds; the window is cut into
+       HELD_OUT_BLOCKS blocks and each predicted from the others.  The
+       lowest error wins, but a divisor of it (P/2, P/3) is taken when its
+       error is within PARSIMONY: the multiple explains nothing more.
 
     Data without gaps are first reduced to their principal components
     (mean and drift removed; components below 1e-12 of the variance left
@@ -105,9 +132,14 @@ def find_period(
     frames = y.shape[0]
     # A period shorter than 2K + 1 frames cannot carry K harmonics below Nyquist.
     lo = float(min_period_frames) if min_period_frames else max(4.0, 2.0 * harmonics + 1)
-    hi = float(max_period_frames) if max_period_frames else frames / MIN_CYCLES
+    # A little room past MIN_CYCLES, so that two exact cycles are not pinned at the bound.
+    hi = float(max_period_frames) if max_period_frames else 1.02 * frames / MIN_CYCLES
     if hi <= lo:
         raise ValueError(f"no room for a period between {lo:g} and {hi:g} frames")
+    anti = None
+    if pairs:
+        anti = np.stack([y[:, a] - y[:, b] for a, b in pairs], axis=1)
+    raw = y
     y = _reduce(y)
     # The coarse look needs only the components that carry nearly all of
     # the variance (they come first); the refinement uses them all.
@@ -115,31 +147,121 @@ def find_period(
     df = freqs[1]
     f0 = np.arange(1.0 / hi, 1.0 / lo + df / 4, df / 4)
     score = harmonic_score(freqs, power, f0, harmonics)
-    best = score.max()
-    if best <= 0:
+    if score.max() <= 0:
         raise ValueError("the recording does not move")
-    peak = int(np.argmax(score))
-    coarse = 1.0 / f0[peak]
-    p = _refine(y, coarse, df, harmonics, lo, hi)
-    best_rss = rss(y, p, harmonics)
-    valid = int(np.isfinite(y).sum())
-    dof = max(valid - y.shape[1] * (2 + 2 * harmonics), 1)
-    noise = best_rss / dof
-    scale = float(np.nansum(y * y))
-    chosen = p
-    for m in range(2, 7):
-        if p / m < lo:
-            break
-        # Only a multiple whose spectrum holds most of the score is worth refining.
-        if harmonic_score(freqs, power, np.array([m / p]), harmonics)[0] < 0.5 * best:
+    coarse = 1.0 / f0[int(np.argmax(score))]
+    seeds = [1.0 / f0[i] for i in _peaks(score, 4)]
+    if anti is not None and np.isfinite(anti).any():
+        af, ap = spectrum(anti)
+        seeds += [1.0 / f0[i] for i in _peaks(harmonic_score(af, ap, f0, harmonics), 2)]
+    tried: list[float] = []
+    for s in seeds:
+        for q in (s / 2, s, 2 * s):
+            if lo <= q <= hi and all(abs(q - t) > 0.02 * t for t in tried):
+                tried.append(q)
+    band = harmonics / coarse  # cycles per frame: every candidate's top harmonic
+    cands: list[Candidate] = []
+    for q in tried:
+        k = _band_harmonics(band, q, frames)
+        p = _refine(y, q, df, k, lo, hi)
+        if any(abs(p - c.period_frames) <= 1e-3 * p for c in cands):
             continue
-        q = _refine(y, p / m, df, harmonics, lo, hi)
-        extra = y.shape[1] * 2 * (harmonics - harmonics // m)
-        if rss(y, q, harmonics) <= best_rss + 3 * extra * noise + 1e-12 * scale:
-            chosen = q
-    p = chosen
+        cands.append(Candidate(p, held_out(y, p, k), k))
+    cands.sort(key=lambda c: c.held_out)
+    best = cands[0]
+    # Rounding: exact data's errors are equal to 1e-12 of the motion's variance.
+    floor = 1e-12 * float(np.nanmean(y * y)) if np.isfinite(y).any() else 0.0
+    for c in sorted(cands, key=lambda c: c.period_frames):
+        m = best.period_frames / c.period_frames
+        if round(m) >= 2 and abs(m - round(m)) < 0.03 * m and c.held_out <= (1 + PARSIMONY) * best.held_out + floor:
+            best = c
+            break
+    # The chosen period at the harmonics asked for (a sub-frame value for them).
+    p = best.period_frames
+    if best.harmonics != harmonics:
+        p = _refine(y, p, df / 4, harmonics, lo, hi)
+    close = tuple(
+        c
+        for c in cands
+        if c is not best and c.held_out <= (1 + CLOSE) * best.held_out + floor and not _multiple(c.period_frames, p) and abs(c.period_frames - p) > 0.02 * p
+    )
     resid = solve(y, p, harmonics)[1]
-    return PeriodSearch(p, coarse, explained_share(y, resid, p), lo, hi)
+    share = min(max(explained_share(y, resid, p), 0.0), 1.0)
+    swap = swap_ratio(raw, p, pairs) if pairs else None
+    return PeriodSearch(p, coarse, share, lo, hi, tuple(cands), close, swap)
+
+
+def _multiple(q: float, p: float) -> bool:
+    m = q / p
+    return round(m) >= 2 and abs(m - round(m)) < 0.03 * m
+
+
+def _peaks(score: np.ndarray, count: int) -> list[int]:
+    """Indices of the highest local maxima (at least a tenth of the highest)."""
+    inner = np.flatnonzero((score[1:-1] >= score[:-2]) & (score[1:-1] >= score[2:])) + 1
+    ends = [i for i in (0, len(score) - 1) if len(score) > 1]
+    idx = [i for i in list(inner) + ends if score[i] >= 0.1 * score.max()]
+    return sorted(idx, key=lambda i: -score[i])[:count] or [int(np.argmax(score))]
+
+
+def _band_harmonics(band: float, period: float, frames: int) -> int:
+    k = max(1, int(round(band * period)))
+    # Below Nyquist, and few enough that a block's neighbours still pin them down.
+    return max(1, min(k, math.ceil(period / 2) - 1, (frames // 3 - 2) // 2))
+
+
+def held_out(y: np.ndarray, period_frames: float, harmonics: int, blocks: int = HELD_OUT_BLOCKS) -> float:
+    """Mean square error per sample of each block predicted from the rest of the window.
+
+    The model that merely fits more (a period's double, more harmonics)
+    does not predict better: a block's frames at phases that the rest of
+    the window does not hold are guessed, not fitted.
+    """
+    frames = y.shape[0]
+    ok = np.isfinite(y).all(axis=1)
+    a, _, _ = design(times(frames, period_frames), harmonics)
+    edges = np.linspace(0, frames, blocks + 1).astype(int)
+    sse, n = 0.0, 0
+    for b in range(blocks):
+        test = np.zeros(frames, dtype=bool)
+        test[edges[b] : edges[b + 1]] = True
+        train, held = ok & ~test, ok & test
+        if train.sum() <= a.shape[1]:
+            return math.inf
+        beta = np.linalg.lstsq(a[train], y[train], rcond=None)[0]
+        r = y[held] - a[held] @ beta
+        sse += float(np.einsum("ij,ij->", r, r))
+        n += r.size
+    return sse / max(n, 1)
+
+
+def swap_ratio(y: np.ndarray, period_frames: float, pairs) -> float | None:
+    """How much better left and right swap than repeat across half the period.
+
+    The RMS of (left at t + P/2) - (right at t), pairs pooled, over the RMS
+    of (left at t + P/2) - (left at t): well below 1 when P is a stride (in
+    half a stride the sides swap), near or above 1 when P is a step.
+    Linear interpolation for the fractional half period.
+    """
+    if not pairs:
+        return None
+    frames = y.shape[0]
+    with np.errstate(invalid="ignore"):
+        y = y - np.nanmean(y, axis=0)
+    half = period_frames / 2
+    t = np.arange(frames - int(math.ceil(half)))
+    if len(t) < 2:
+        return None
+    idx = np.arange(frames)
+    swap, same = [], []
+    for a, b in pairs:
+        la = np.interp(t + half, idx, y[:, a])
+        swap.append(la - y[t, b])
+        same.append(la - y[t, a])
+    sw, sa = np.concatenate(swap), np.concatenate(same)
+    ok = np.isfinite(sw) & np.isfinite(sa)
+    den = float(np.sqrt(np.mean(sa[ok] ** 2))) if ok.any() else 0.0
+    return float(np.sqrt(np.mean(sw[ok] ** 2))) / den if den > 0 else None
 
 
 def _reduce(y: np.ndarray) -> np.ndarray:

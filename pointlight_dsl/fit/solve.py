@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .basis import DEFAULT_HARMONICS, explained_share, solve, solve_parts, times
+from .basis import DEFAULT_HARMONICS, explained_share, share, solve, solve_parts, times
 from .period import find_period
 
 MAX_HARMONICS = 64  # --tolerance looks no further than this
@@ -50,7 +50,7 @@ class Fit:
     rms: np.ndarray  # residual RMS per column, recording units
     max_error: np.ndarray
     samples: np.ndarray  # valid samples per column
-    explained: float  # share of the variance about mean + drift that the harmonics explain
+    explained: float  # share, in [0, 1], of the variance about the trend (mean + drift, or mean) that the harmonics explain
 
     @property
     def amp(self) -> np.ndarray:
@@ -72,24 +72,25 @@ class Fit:
 
 
 def fit(
-    y: np.ndarray, period_frames: float, harmonics: int | None = DEFAULT_HARMONICS, tolerance: float | None = None, drift: bool = True
+    y: np.ndarray, period_frames: float, harmonics: int | None = DEFAULT_HARMONICS, tolerance: float | None = None, drift: bool = True, t_cycles=None
 ) -> Fit:
     """Fit every column of ``y`` (frames, columns) with one fundamental.
 
     With ``tolerance``, each column gets the smallest K (up to
     ``harmonics``, default MAX_HARMONICS, and below Nyquist) whose RMS
     error is <= tolerance; otherwise all get ``harmonics``.  With
-    ``drift=False`` the drift term is left out (held at zero).
+    ``drift=False`` the drift term is left out (held at zero).  ``t_cycles``
+    is each frame's time in cycles when the time base is warped (pace.py).
     """
     y = np.asarray(y, dtype=np.float64)
     if tolerance is None:
-        return _fit_k(y, period_frames, int(harmonics), drift)
+        return _fit_k(y, period_frames, int(harmonics), drift, t_cycles)
     top = min(int(harmonics) if harmonics is not None else MAX_HARMONICS, nyquist_harmonics(period_frames))
-    fits = [_fit_k(y, period_frames, k, drift) for k in range(0, top + 1)]
+    fits = [_fit_k(y, period_frames, k, drift, t_cycles) for k in range(0, top + 1)]
     chosen = np.full(y.shape[1], top)
     for k in range(top, -1, -1):
         chosen[fits[k].rms <= tolerance] = k
-    return _combine(fits, chosen, y)
+    return _combine(fits, chosen, y, t_cycles, drift)
 
 
 def nyquist_harmonics(period_frames: float) -> int:
@@ -97,8 +98,8 @@ def nyquist_harmonics(period_frames: float) -> int:
     return max(0, math.ceil(period_frames / 2) - 1)
 
 
-def _fit_k(y: np.ndarray, period_frames: float, k: int, with_drift: bool = True) -> Fit:
-    coef, resid, mid, half, harmonic = solve_parts(y, period_frames, k, with_drift)
+def _fit_k(y: np.ndarray, period_frames: float, k: int, with_drift: bool = True, t_cycles=None) -> Fit:
+    coef, resid, mid, half, harmonic = solve_parts(y, period_frames, k, with_drift, t_cycles)
     if not with_drift:
         coef[1] = np.where(np.isfinite(coef[1]), 0.0, coef[1])
     drift = coef[1] / half
@@ -108,10 +109,10 @@ def _fit_k(y: np.ndarray, period_frames: float, k: int, with_drift: bool = True)
     rms = _nanrms(resid)
     if harmonic is not None:  # no gaps: no second pass over the data
         total = harmonic + float(np.sum(rms * rms)) * y.shape[0]
-        explained = harmonic / total if total > 0 else 1.0
+        explained = share(harmonic / total) if total > 0 else 1.0
         samples = np.full(y.shape[1], y.shape[0])
     else:
-        explained = explained_share(y, resid, period_frames)
+        explained = explained_share(y, resid, period_frames, with_drift)
         samples = np.isfinite(y).sum(axis=0)
     return Fit(
         period_frames=float(period_frames),
@@ -127,7 +128,7 @@ def _fit_k(y: np.ndarray, period_frames: float, k: int, with_drift: bool = True)
     )
 
 
-def _combine(fits: list[Fit], chosen: np.ndarray, y: np.ndarray) -> Fit:
+def _combine(fits: list[Fit], chosen: np.ndarray, y: np.ndarray, t_cycles=None, drift: bool = True) -> Fit:
     top = len(fits) - 1
     cols = np.arange(len(chosen))
     sin = np.zeros((top, len(chosen)))
@@ -148,8 +149,8 @@ def _combine(fits: list[Fit], chosen: np.ndarray, y: np.ndarray) -> Fit:
         samples=fits[0].samples,
         explained=0.0,
     )
-    resid = y - f.evaluate(times(y.shape[0], f.period_frames))
-    return _replace_explained(f, explained_share(y, resid, f.period_frames))
+    resid = y - f.evaluate(times(y.shape[0], f.period_frames) if t_cycles is None else t_cycles)
+    return _replace_explained(f, explained_share(y, resid, f.period_frames, drift))
 
 
 def _replace_explained(f: Fit, explained: float) -> Fit:

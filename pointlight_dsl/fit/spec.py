@@ -16,6 +16,7 @@ import numpy as np
 from .solve import Fit
 
 MARGIN = 0.8  # the figure fills at most this share of the field's width and height
+SWEEP = 0.96  # a figure that travels: its whole path fills at most this share of the field
 MOVES = 0.25  # a drift over the window of at least this share of the figure's height sets "forward"
 SIG = "{:.10g}"
 
@@ -76,12 +77,15 @@ def _extent(xyz: np.ndarray, axis: np.ndarray) -> float:
     return float(np.nanmax(v) - np.nanmin(v)) if np.isfinite(v).any() else 0.0
 
 
-def place(xyz_model: np.ndarray, drift_per_frame_model: np.ndarray, field: tuple[float, float], scale: float | None) -> tuple[np.ndarray, float]:
+def place(xyz_model: np.ndarray, drift_per_frame_model: np.ndarray, field: tuple[float, float], scale: float | None, travel: bool = True) -> tuple[np.ndarray, float]:
     """Origin (model coordinates) and scale that fit the figure into the field.
 
     The figure's extent is taken with its drift removed (the walker in
-    place), so that a walk across the field keeps its size; the origin is
-    the middle of that extent at the window's middle frame.
+    place) and fills MARGIN of the field; with ``travel`` (the drift kept
+    in the spec) the scale is also small enough that the whole walk, the
+    figure's extent swept by its drift over the window, stays inside
+    the field, centred on it (origin: the middle of the still extent at the
+    window's middle frame, which the drift carries evenly either side).
     """
     frames = xyz_model.shape[0]
     steps = np.arange(frames)[:, None, None] - (frames - 1) / 2
@@ -91,6 +95,9 @@ def place(xyz_model: np.ndarray, drift_per_frame_model: np.ndarray, field: tuple
     if scale is None:
         size = np.maximum(hi[:2] - lo[:2], 1e-12)
         scale = float(min(MARGIN * field[0] / size[0], MARGIN * field[1] / size[1]))
+        if travel:
+            sweep = size + np.abs(drift_per_frame_model[:2]) * max(frames - 1, 0)
+            scale = float(min(scale, SWEEP * field[0] / sweep[0], SWEEP * field[1] / sweep[1]))
     return origin, scale
 
 
@@ -133,7 +140,7 @@ class SpecParts:
     comments: list[str]
 
 
-def spec_text(parts: SpecParts, markers: tuple[str, ...], fit: Fit, dims: int, segments, field_center, common_drift=None) -> str:
+def spec_text(parts: SpecParts, markers: tuple[str, ...], fit: Fit, dims: int, segments, field_center, common_drift=None, in_place: bool = False) -> str:
     """The spec's text: the comment block, then TOML (tomli-w)."""
     floor = 1e-9 * max(1.0, float(np.nanmax(np.abs(fit.mean))) if np.isfinite(fit.mean).any() else 1.0)
     doc: dict = {
@@ -155,7 +162,7 @@ def spec_text(parts: SpecParts, markers: tuple[str, ...], fit: Fit, dims: int, s
         if dims == 2:
             dot["center"] = [_num(fit.mean[c]) for c in cols]
             drift = [fit.drift_per_cycle[c] for c in cols]
-            if max(abs(d) for d in drift) * max(parts.cycles, 1.0) > floor:
+            if not in_place and max(abs(d) for d in drift) * max(parts.cycles, 1.0) > floor:
                 dot["drift"] = [_num(d) for d in drift]
         else:
             dot["center"] = [_num(fit.mean[c]) for c in cols]

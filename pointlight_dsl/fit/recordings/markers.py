@@ -143,3 +143,22 @@ def select(rec: Recording, wanted: list[str]) -> Recording:
     cols = [index[w] for w in wanted]
     segs = tuple((a, b) for a, b in rec.segments if a in wanted and b in wanted)
     return replace(rec, markers=tuple(wanted), xyz=rec.xyz[:, cols, :], segments=segs)
+
+
+def left_right_pairs(names) -> list[tuple[int, int]]:
+    """Indices of markers that are one body part's left and right (``knee_l``
+    and ``knee_r``, as walker13 and pldc's walker name them; a figure's prefix
+    such as ``walker_`` kept): the period search uses them to tell a stride
+    from a step."""
+    import re
+
+    index = {n: i for i, n in enumerate(names)}
+    out = []
+    for n, i in index.items():
+        m = re.fullmatch(r"(.*?)(?:_l|_L|_left|Left)$", n) if not n.startswith("Left") else None
+        if m:
+            for right in (m.group(1) + "_r", m.group(1) + "_R", m.group(1) + "_right", m.group(1) + "Right"):
+                if right in index:
+                    out.append((i, index[right]))
+                    break
+    return out

@@ -1,0 +1,205 @@
+"""What `pldc fit` says about a fit: the spec's comment block, the table, the JSON report, the warnings.
+
+All read one dict of results (cli.fit_recording), so the numbers they share
+(the period, the share explained, the errors) are the same number in each.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from . import basis, solve
+from .pace import PERIOD_SPREAD
+from .period import CLOSE
+from ..diagnostics import Diagnostic
+
+
+def _marker_rows(r: dict) -> list[dict]:
+    rows = []
+    fitted, h = r["fit"], r["height"] or 1.0
+    dims = r["dims"]
+    for m, name in enumerate(r["rec"].markers):
+        e = r["err"][:, m]
+        rms = float(np.sqrt(np.nanmean(e * e))) if np.isfinite(e).any() else float("nan")
+        mx = float(np.nanmax(e)) if np.isfinite(e).any() else float("nan")
+        rows.append(
+            dict(
+                marker=name,
+                rms_field=rms,
+                max_field=mx,
+                rms_percent_height=100 * rms / h,
+                max_percent_height=100 * mx / h,
+                rms_recording=rms / r["scale"],
+                max_recording=mx / r["scale"],
+                samples=int(np.isfinite(e).sum()),
+                harmonics={a: int(fitted.harmonics[m * dims + i]) for i, a in enumerate("xyz"[:dims])},
+            )
+        )
+    return rows
+
+
+def _overall(r: dict) -> tuple[float, float]:
+    e = r["err"]
+    return float(np.sqrt(np.nanmean(e * e))), float(np.nanmax(e))
+
+
+def _units(r: dict) -> str:
+    return r["rec"].units or "recording units"
+
+
+def _unit(r: dict) -> str:
+    """One of the recording's length units, in words: "mm", "field unit", "recording unit"."""
+    u = r["rec"].units
+    return {None: "recording unit", "field": "field unit of the recording"}.get(u, u)
+
+
+def _share_words(r: dict) -> str:
+    trend = "mean and drift" if r["dims"] == 2 else "mean and the figure's common drift"
+    return f"the harmonics explain {100 * r['fit'].explained:.1f}% of the motion about its {trend}"
+
+
+def _cycles_words(r: dict) -> str | None:
+    c = r["cycles"]
+    if len(c.periods) == 0:
+        return None
+    ps = ", ".join(f"{v:.4g}" for v in c.periods)
+    return f"cycle by cycle: {ps} frames (spread {100 * c.spread:.1f}% of their mean {np.mean(c.periods):.5g}); a warped time base moves frames by up to {r['warp']:.3g}"
+
+
+def pace_report(r: dict) -> dict:
+    c = r["cycles"]
+    return {
+        "cycle_starts_frames": [float(v) for v in c.starts],
+        "cycle_periods_frames": [float(v) for v in c.periods],
+        "mean_cycle_period_frames": float(np.mean(c.periods)) if len(c.periods) else None,
+        "spread": c.spread,
+        "warp_frames": r["warp"],
+        "warped": r["warped"],
+    }
+
+
+def comments(r: dict) -> list[str]:
+    from .._version import __version__
+
+    rec, rms = r["rec"], _overall(r)
+    p, rate = r["period"], rec.rate_hz
+    how = "found from the data" if r["found"] else "given (--period)"
+    k = f"K = {r['k']}" if r["tolerance"] is None else f"per axis the smallest K <= {r['k']} with RMS <= {r['tolerance']:g} (used {int(r['fit'].harmonics.min())}..{int(r['fit'].harmonics.max())})"
+    lines = [
+        f"Fitted by pldc fit {__version__}: mean + drift + harmonics of one period, least squares"
+        + (" on a warped time base (each cycle mapped onto one common cycle)." if r["warped"] else "."),
+        f"source: {Path(rec.source).name} ({rec.kind}, {rec.frames} frames at {rate:g} Hz, {rec.dims}D, {len(rec.markers)} markers)",
+        f"sha256: {rec.sha256}",
+        f"window: frames {r['first']}:{r['end']} (from 0, end excluded; {r['frames']} frames, {(r['frames'] - 1) / p:.4g} cycles)",
+        f"period: {p:.10g} frames ({p / rate:.6g} s), {how}; {_share_words(r)}",
+        f"harmonics: {k}",
+        f"RMS error: {rms[0]:.6g} field units ({100 * rms[0] / (r['height'] or 1):.3g}% of the figure's height), max {rms[1]:.6g}",
+        f"scale: {r['scale']:.6g} field units per {_unit(r)}; up {r['up']}; forward: {r['how']}",
+    ]
+    if r.get("window_why"):
+        lines.insert(4, r["window_why"].replace("--frames auto: ", "window chosen by --frames auto: "))
+    cyc = _cycles_words(r)
+    if cyc:
+        lines.append(cyc)
+    if r["in_place"]:
+        lines.append("in place (--in-place): the drift is left out, the figure walks on the spot")
+    return lines + [""]
+
+
+def report(r: dict) -> dict:
+    rms, mx = _overall(r)
+    rec = r["rec"]
+    out = {
+        "source": Path(rec.source).name,
+        "sha256": rec.sha256,
+        "kind": rec.kind,
+        "rate_hz": rec.rate_hz,
+        "window": [r["first"], r["end"]],
+        "period_frames": r["period"],
+        "period_s": r["period"] / rec.rate_hz,
+        "period_found": r["found"] is not None,
+        "explained": r["fit"].explained,
+        "periodic": r["fit"].explained >= solve.PERIODIC_EXPLAINED,
+        "harmonics": r["k"],
+        "tolerance": r["tolerance"],
+        "scale_field_per_unit": r["scale"],
+        "recording_units": _units(r),
+        "figure_height_field": r["height"],
+        "rms_field": rms,
+        "max_field": mx,
+        "rms_percent_height": 100 * rms / (r["height"] or 1),
+        # Recording to field: field = scale * axes @ p + offset (then, in 3D,
+        # the figure's center is added and the view applied).
+        "transform": {"scale": r["scale"], "axes": r["axes"].tolist(), "offset": r["offset"].tolist(), "forward": r["how"], "up": r["up"]},
+        "markers": _marker_rows(r),
+        "rms_curve": [{"harmonics": i + 1, "rms_field": v} for i, v in enumerate(r["curve"])],
+        "pace": pace_report(r),
+        "in_place": r["in_place"],
+    }
+    if r.get("window_why"):
+        out["window_why"] = r["window_why"]
+    found = r["found"]
+    if found is not None:
+        out["candidates"] = [{"period_frames": c.period_frames, "held_out": c.held_out, "harmonics": c.harmonics} for c in found.candidates]
+        out["close_candidates"] = [c.period_frames for c in found.close]
+        if found.swap is not None:
+            out["left_right_swap"] = found.swap
+    if r["suggestion"]:
+        a, b, share = r["suggestion"]
+        out["suggested_window"] = {"frames": [a, b], "explained": share}
+    return out
+
+
+def table(r: dict) -> str:
+    rows = _marker_rows(r)
+    dims = r["dims"]
+    width = max(6, *(len(x["marker"]) for x in rows))
+    head = f"{'marker':<{width}}  {'RMS':>9}  {'max':>9}  {'RMS %h':>7}  {'max %h':>7}  K ({'/'.join('xyz'[:dims])})"
+    lines = [f"pldc fit: {Path(r['rec'].source).name}, frames {r['first']}:{r['end']}, period {r['period']:.6g} frames; errors in field units and % of the figure's height ({r['height']:.4g})", head]
+    for x in rows:
+        ks = "/".join(str(v) for v in x["harmonics"].values())
+        lines.append(f"{x['marker']:<{width}}  {x['rms_field']:9.4g}  {x['max_field']:9.4g}  {x['rms_percent_height']:7.3g}  {x['max_percent_height']:7.3g}  {ks}")
+    rms, mx = _overall(r)
+    lines.append(f"{'all':<{width}}  {rms:9.4g}  {mx:9.4g}  {100 * rms / (r['height'] or 1):7.3g}  {100 * mx / (r['height'] or 1):7.3g}")
+    lines.append(f"({1 / r['scale']:.4g} {_units(r)} per field unit; {_share_words(r)})")
+    cyc = _cycles_words(r)
+    if cyc:
+        lines.append(f"({cyc})")
+    return "\n".join(lines) + "\n"
+
+
+def warn(r: dict) -> None:
+    found = r["found"]
+    if found is not None and found.period_frames >= 0.999 * found.max_period_frames:
+        msg = f"the period found, {found.period_frames:.6g} frames, is the longest that frames {r['first']}:{r['end']} allow ({basis.MIN_CYCLES:g} cycles in the window)"
+        print(str(Diagnostic(msg, file=r["rec"].source, hint="give a longer window, or the period with --period", severity="warning")), file=sys.stderr)
+    source = r["rec"].source
+    if found is not None and found.close:
+        others = " or ".join(f"--period {c.period_frames:.6g}" for c in found.close)
+        msg = f"frames {r['first']}:{r['end']}: other periods explain it about as well as {found.period_frames:.6g} frames (held-out error within {100 * CLOSE:g}%)"
+        print(str(Diagnostic(msg, file=source, hint=f"--period {found.period_frames:.6g} is the one chosen; try {others}", severity="warning")), file=sys.stderr)
+    if r["raw_share"] < 0:
+        msg = f"frames {r['first']}:{r['end']}: the fit does worse than its trend alone; the share explained is reported as 0"
+        print(str(Diagnostic(msg, file=source, hint="give another window or --period", severity="warning")), file=sys.stderr)
+    c = r["cycles"]
+    if len(c.periods) >= 2 and c.spread > 2 * PERIOD_SPREAD and not r["warped"]:
+        msg = f"frames {r['first']}:{r['end']}: the cycles run from {c.periods.min():.4g} to {c.periods.max():.4g} frames"
+        print(str(Diagnostic(msg, file=source, hint="--warp fits them on one common cycle; --frames auto finds the steady part", severity="warning")), file=sys.stderr)
+    share = r["fit"].explained
+    if share >= solve.PERIODIC_EXPLAINED:
+        return
+    msg = f"frames {r['first']}:{r['end']} do not look periodic: the harmonics explain only {100 * share:.0f}% of the motion about its drift"
+    hint = None
+    s = r["suggestion"]
+    if s and s[2] > share:
+        hint = f"try --frames {s[0]}:{s[1]} (explains {100 * s[2]:.0f}%)"
+    elif s:
+        hint = "no window of a half, a third or a quarter of the recording does better"
+    if s and s[2] > share and (s[0], s[1]) == (r["first"], r["end"]):
+        hint = None
+    print(str(Diagnostic(msg, file=r["rec"].source, hint=hint, severity="warning")), file=sys.stderr)
+
+
