@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from dataclasses import replace
 import re
 import sys
 from pathlib import Path
@@ -248,6 +249,12 @@ def fit_recording(rec, first: int, end: int, args, field) -> dict:
     raw_share = basis.raw_share(cols, resid, drift=dims == 2)
     err = np.sqrt(np.nansum(resid.reshape(frames, markers, dims) ** 2, axis=2))
     err[~np.isfinite(resid.reshape(frames, markers, dims)).all(axis=2)] = np.nan
+    model_fit = fitted.evaluate(t) + (t[:, None] * np.tile(common, markers)[None, :] if common is not None else 0.0)
+    if args.in_place:
+        # On the spot where the walk is at its middle frame (where place()
+        # centred it): the means, at t = 0, carry the travel to the middle.
+        travel = np.tile(common, markers) if common is not None else fitted.drift_per_cycle
+        fitted = replace(fitted, mean=fitted.mean + travel * 0.5 * (t[0] + t[-1]))
     height = S.figure_height(field_xyz)
     curve_top = max(8, int(fitted.harmonics.max()))
     curve_top = min(curve_top, top)
@@ -261,9 +268,9 @@ def fit_recording(rec, first: int, end: int, args, field) -> dict:
         rec=rec, first=first, end=end, frames=frames, dims=dims, period=period, found=found, k=k,
         tolerance=args.tolerance, fit=fitted, err=err, height=height, scale=scale, how=how, up=up,
         curve=curve, suggestion=suggestion, field=field, common=common, center=center,
-        field_xyz=field_xyz, model_fit=fitted.evaluate(t) + (t[:, None] * np.tile(common, markers)[None, :] if common is not None else 0.0),
+        field_xyz=field_xyz, model_fit=model_fit,
         name=args.name or S.display_name(rec.source), axes=axes, offset=offset,
-        cycles=cycles, warp=pace.warp_size(phase, period), warped=bool(args.warp), in_place=bool(args.in_place),
+        cycles=cycles, warp=pace.warp_size(phase, period), mean_period=(frames - 1) / max(phase[-1] - phase[0], 1e-12), warped=bool(args.warp), in_place=bool(args.in_place),
         raw_share=raw_share, window_why=None,
     )  # fmt: skip
 

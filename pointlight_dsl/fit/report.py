@@ -66,7 +66,7 @@ def _cycles_words(r: dict) -> str | None:
     if len(c.periods) == 0:
         return None
     ps = ", ".join(f"{v:.4g}" for v in c.periods)
-    return f"cycle by cycle: {ps} frames (spread {100 * c.spread:.1f}% of their mean {np.mean(c.periods):.5g}); a warped time base moves frames by up to {r['warp']:.3g}"
+    return f"cycle by cycle: {ps} frames (spread {100 * c.spread:.1f}% of their mean; {r['mean_period']:.5g} frames a cycle over the window); a warped time base moves frames by up to {r['warp']:.3g}"
 
 
 def pace_report(r: dict) -> dict:
@@ -75,6 +75,9 @@ def pace_report(r: dict) -> dict:
         "cycle_starts_frames": [float(v) for v in c.starts],
         "cycle_periods_frames": [float(v) for v in c.periods],
         "mean_cycle_period_frames": float(np.mean(c.periods)) if len(c.periods) else None,
+        # The window's frames over its cycles on the tracked time base: the
+        # mean period, partial cycles at the ends included.
+        "mean_period_frames": r["mean_period"],
         "spread": c.spread,
         "warp_frames": r["warp"],
         "warped": r["warped"],
