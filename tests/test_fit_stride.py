@@ -194,7 +194,7 @@ def test_a_travelling_fit_stays_in_its_field_and_in_place_removes_the_drift(pldc
         assert xy[..., 0].min() >= 0 and xy[..., 0].max() <= w and xy[..., 1].min() >= 0 and xy[..., 1].max() <= h
         assert not any("leaves" in str(d) for d in compiled.warnings)
         text = out.read_text()
-        assert "field units per" in text and "1 field units" not in text
+        assert "(field units per recording unit)" in text and "1 field units" not in text
         if extra:
             assert "drift" not in text.split("[[figure]]")[1]
             assert "in place (--in-place)" in text

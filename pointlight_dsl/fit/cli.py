@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 from dataclasses import replace
 import re
 import sys
@@ -141,7 +142,7 @@ def auto_window(rec, args) -> tuple[int, int, str]:
     for length in (n // 2, n // 3, n // 4):
         if length >= 24:
             seeds += [(a, a + length) for a in range(0, n - length + 1, max(1, length // 2))]
-    best = None
+    found = []
     for first, end in seeds:
         try:
             period = float(args.period) if args.period else find_period(ys[first:end], k, pairs=pairs).period_frames
@@ -149,8 +150,22 @@ def auto_window(rec, args) -> tuple[int, int, str]:
             continue
         cycles, _ = pace.track(ys, period, max(1, min(k, solve.nyquist_harmonics(period))), template=(first, end))
         window = pace.steady_window(cycles)
-        if window is not None and (best is None or window[1] - window[0] > best[0][1] - best[0][0]):
-            best = (window, period, (first, end))
+        if window is not None and window not in [w for w, _, _ in found]:
+            found.append((window, period, (first, end)))
+    # The longest first; kept only if its cycles, found again from the
+    # window alone (its own period and common cycle), are still alike.
+    best = None
+    for window, period, seed in sorted(found, key=lambda w: (w[0][0] - w[0][1], w[0][0])):
+        a, b = window
+        try:
+            own = float(args.period) if args.period else find_period(ys[a:b], k, pairs=pairs).period_frames
+        except ValueError:
+            continue
+        cycles, _ = pace.track(ys[a:b], own, max(1, min(k, solve.nyquist_harmonics(own))))
+        again = pace.steady_window(cycles)
+        if again is not None and again[1] - again[0] >= 0.9 * (b - a):
+            best = (window, period, seed)
+            break
     if best is None:
         raise SpecError(
             Diagnostic(
@@ -291,11 +306,14 @@ def _position_rms(resid: np.ndarray, markers: int, dims: int) -> float:
 def _write(args, r: dict) -> None:
     from .plot import svg
 
+    cycles_held = (r["frames"] - 1) / float(S.SIG.format(r["period"]))
     parts = S.SpecParts(
         name=r["name"],
         title=f"Fitted from {Path(r['rec'].source).name}",
         period_frames=r["period"],
-        cycles=(r["frames"] - 1) / float(S.SIG.format(r["period"])),
+        # On the spot a display loops: whole cycles, the last frame left for the loop's first.
+        cycles=max(1, math.floor(cycles_held + 1e-9)) if r["in_place"] else cycles_held,
+        endpoint=not r["in_place"],
         frame_rate=r["rec"].rate_hz,
         field=r["field"],
         comments=comments(r),

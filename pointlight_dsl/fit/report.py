@@ -90,7 +90,7 @@ def comments(r: dict) -> list[str]:
     rec, rms = r["rec"], _overall(r)
     p, rate = r["period"], rec.rate_hz
     how = "found from the data" if r["found"] else "given (--period)"
-    k = f"K = {r['k']}" if r["tolerance"] is None else f"per axis the smallest K <= {r['k']} with RMS <= {r['tolerance']:g} (used {int(r['fit'].harmonics.min())}..{int(r['fit'].harmonics.max())})"
+    k = f"K = {r['k']}" if r["tolerance"] is None else f"per axis the smallest K <= {r['k']} whose RMS error, in field units, is at most {r['tolerance']:g} (used {int(r['fit'].harmonics.min())}..{int(r['fit'].harmonics.max())})"
     lines = [
         f"Fitted by pldc fit {__version__}: mean + drift + harmonics of one period, least squares"
         + (" on a warped time base (each cycle mapped onto one common cycle)." if r["warped"] else "."),
@@ -100,7 +100,7 @@ def comments(r: dict) -> list[str]:
         f"period: {p:.10g} frames ({p / rate:.6g} s), {how}; {_share_words(r)}",
         f"harmonics: {k}",
         f"RMS error: {rms[0]:.6g} field units ({100 * rms[0] / (r['height'] or 1):.3g}% of the figure's height), max {rms[1]:.6g}",
-        f"scale: {r['scale']:.6g} field units per {_unit(r)}; up {r['up']}; forward: {r['how']}",
+        f"scale: {r['scale']:.6g} (field units per {_unit(r)}); up {r['up']}; forward: {r['how']}",
     ]
     if r.get("window_why"):
         lines.insert(4, r["window_why"].replace("--frames auto: ", "window chosen by --frames auto: "))
@@ -108,7 +108,7 @@ def comments(r: dict) -> list[str]:
     if cyc:
         lines.append(cyc)
     if r["in_place"]:
-        lines.append("in place (--in-place): the drift is left out, the figure walks on the spot")
+        lines.append("in place (--in-place): the drift is left out, the figure walks on the spot, over whole cycles that loop")
     return lines + [""]
 
 

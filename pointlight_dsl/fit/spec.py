@@ -138,6 +138,7 @@ class SpecParts:
     frame_rate: float
     field: tuple[float, float]
     comments: list[str]
+    endpoint: bool = True
 
 
 def spec_text(parts: SpecParts, markers: tuple[str, ...], fit: Fit, dims: int, segments, field_center, common_drift=None, in_place: bool = False) -> str:
@@ -150,7 +151,7 @@ def spec_text(parts: SpecParts, markers: tuple[str, ...], fit: Fit, dims: int, s
             "title": parts.title,
             "samples_per_cycle": _num(parts.period_frames),
             "cycles": parts.cycles,
-            "endpoint": True,
+            "endpoint": parts.endpoint,
             "frame_rate": _num(parts.frame_rate),
             "field": [_num(parts.field[0]), _num(parts.field[1])],
         },
