@@ -204,3 +204,28 @@ def test_a_travelling_fit_stays_in_its_field_and_in_place_removes_the_drift(pldc
         else:
             hips = xy[:, [7, 8], 0].mean(axis=1)
             assert hips.max() - hips.min() > 0.3 * w  # it walks across
+
+
+def test_frames_auto_refuses_a_recording_without_alike_cycles(pldc, tmp_path):
+    rng = np.random.default_rng(3)
+    walk = np.cumsum(rng.normal(0, 2, (300, 2)), axis=0)
+    lines = ["frame,t,dot,x,y"] + [f"{f},{f / 60},a,{160 + float(x)!r},{120 + float(y)!r}" for f, (x, y) in enumerate(walk)]
+    csv = tmp_path / "wander.csv"
+    csv.write_text("\n".join(lines) + "\n")
+    out = tmp_path / "w.toml"
+    r = pldc("fit", csv, "--frames", "auto", "-o", out)
+    assert r.code == 2 and "--frames auto" in r.err and "--frames A:B" in r.err and "Traceback" not in r.err
+    assert not out.exists()
+
+
+def test_frames_auto_on_a_walk_between_standing(pldc, tmp_path):
+    """pldc's walker standing still, walking 5 cycles, standing again: the window is the walk."""
+    display = _walker()
+    t = np.concatenate([np.zeros(90), np.arange(300) / PERIOD, np.full(90, 300 / PERIOD)])
+    xy = positions_at(display, t) + np.random.default_rng(1).normal(0, 0.3, (len(t), len(display.dots), 2))
+    csv = _write_csv(tmp_path / "stand-walk-stand.csv", display, xy)
+    report, r, _ = _fit(pldc, tmp_path, csv, "--frames", "auto")
+    a, b = report["window"]
+    assert 90 - 10 <= a and b <= 390 + 10 and b - a >= 240, (a, b)
+    assert report["period_frames"] == pytest.approx(PERIOD, rel=0.005)
+    assert "longest run of alike cycles" in report["window_why"]

@@ -2,7 +2,8 @@
 
 The stages, each importing only those before it: recordings/ reads CSV, C3D
 and BVH; basis.py is the least-squares model (mean + drift + K harmonics of
-one period); period.py finds the period; solve.py fits and chooses K; spec.py
+one period); period.py finds the period; pace.py tracks each cycle (per-cycle
+periods, a warped time base, the steady part); solve.py fits and chooses K; spec.py
 writes the fitted spec; plot.py its figure; cli.py the command.
 
 The maths works on plain arrays and is public here: ``fit.fit``,
@@ -15,8 +16,9 @@ from __future__ import annotations
 import importlib
 
 _PUBLIC = {
-    "basis": ("times", "design", "rss", "trend_residual", "trend_rss", "explained_share", "DEFAULT_HARMONICS", "MIN_CYCLES"),
-    "period": ("PeriodSearch", "find_period", "harmonic_score", "search_columns", "spectrum"),
+    "basis": ("times", "design", "rss", "trend_residual", "trend_rss", "explained_share", "raw_share", "DEFAULT_HARMONICS", "MIN_CYCLES"),
+    "period": ("Candidate", "PeriodSearch", "find_period", "harmonic_score", "held_out", "search_columns", "spectrum", "swap_ratio"),
+    "pace": ("Cycles", "track", "steady_window", "trim_jumps", "warp_size", "PERIOD_SPREAD", "AMPLITUDE_SPREAD", "TEMPLATE_SHARE"),
     "solve": ("Fit", "fit", "nyquist_harmonics", "rms_curve", "suggest_window", "MAX_HARMONICS", "PERIODIC_EXPLAINED"),
 }
 _WHERE = {name: module for module, names in _PUBLIC.items() for name in names}

@@ -132,7 +132,7 @@ def auto_window(rec, args) -> tuple[int, int, str]:
     whole, and windows of a half, a third and a quarter of it, each with its
     own period), then tracked over the whole recording cycle by cycle; the
     longest run of alike cycles any of them finds wins.  Frames at the
-    window's ends that jump (a reference pose) are left out.
+    window's ends that jump (a reference pose) or stand still are left out.
     """
     k = args.harmonics or basis.DEFAULT_HARMONICS
     ys = search_columns(rec.xyz)
@@ -176,6 +176,7 @@ def auto_window(rec, args) -> tuple[int, int, str]:
         )
     (first, end), period, seed = best
     first, end = pace.trim_jumps(ys, first, end)
+    first, end = pace.trim_still(ys, first, end, period)
     why = (
         f"--frames auto: frames {first}:{end} are the longest run of alike cycles (each cycle's period within {100 * pace.PERIOD_SPREAD:g}% "
         f"and amplitude within {100 * pace.AMPLITUDE_SPREAD:g}% of the run's median, the common cycle explaining at least {100 * pace.TEMPLATE_SHARE:g}% of each; "

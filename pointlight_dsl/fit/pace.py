@@ -203,3 +203,25 @@ def trim_jumps(y: np.ndarray, first: int, end: int) -> tuple[int, int]:
     while b > a and step[b - 1] > limit:
         b -= 1
     return first + a, first + b + 1
+
+
+STILL = 0.25  # a frame whose pose moves less than this share of the window's median over a quarter cycle is still
+
+
+def trim_still(y: np.ndarray, first: int, end: int, period_frames: float) -> tuple[int, int]:
+    """The window without the frames at its ends where the figure stands
+    still: the pose moves, over the next quarter cycle, less than STILL of
+    the window's median move over a quarter cycle."""
+    lag = max(1, int(round(period_frames / 4)))
+    seg = y[first:end]
+    if len(seg) <= 2 * lag:
+        return first, end
+    move = np.sqrt(np.nansum((seg[lag:] - seg[:-lag]) ** 2, axis=1))
+    limit = STILL * float(np.median(move))
+    a, b = 0, len(move)
+    while a < b and move[a] < limit:
+        a += 1
+    while b > a and move[b - 1] < limit:
+        b -= 1
+    # move[i] compares frames i and i + lag: the last moving frame is b - 1 + lag.
+    return first + a, min(end, first + b + lag)
