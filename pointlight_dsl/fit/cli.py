@@ -276,7 +276,8 @@ def fit_recording(rec, first: int, end: int, args, field) -> dict:
     curve_top = min(curve_top, top)
     curve = [_position_rms(basis.solve(cols, period, kk, dims == 2, t)[1], markers, dims) for kk in range(1, curve_top + 1)]
     suggestion = None
-    if fitted.explained < solve.PERIODIC_EXPLAINED and rec.frames >= 48:
+    # (Not after --frames auto: that window is the steady part already, and says why.)
+    if fitted.explained < solve.PERIODIC_EXPLAINED and rec.frames >= 48 and (args.frames or "").strip() != "auto":
         # Windows of the whole recording, not of this window only.
         whole = rec.xyz
         suggestion = solve.suggest_window(search_columns(whole), whole.reshape(rec.frames, -1), min(k_search, top))

@@ -228,7 +228,11 @@ def held_out(y: np.ndarray, period_frames: float, harmonics: int, blocks: int = 
         train, held = ok & ~test, ok & test
         if train.sum() <= a.shape[1]:
             return math.inf
-        beta = np.linalg.lstsq(a[train], y[train], rcond=None)[0]
+        at = a[train]
+        try:  # normal equations: the blocks' bases are well conditioned
+            beta = np.linalg.solve(at.T @ at, at.T @ y[train])
+        except np.linalg.LinAlgError:
+            beta = np.linalg.lstsq(at, y[train], rcond=None)[0]
         r = y[held] - a[held] @ beta
         sse += float(np.einsum("ij,ij->", r, r))
         n += r.size
@@ -294,13 +298,24 @@ def _leading(y: np.ndarray, share: float) -> np.ndarray:
 
 
 def _rss_fast(y: np.ndarray, period_frames: float, harmonics: int) -> float:
-    """RSS as |y|^2 - |Q'y|^2: cheap, exact enough away from a perfect fit."""
+    """RSS as |y|^2 - b' G^-1 b (G = A'A, b = A'y): the normal equations, about
+    four times cheaper than a QR and exact enough away from a perfect fit
+    (the basis is well conditioned; Gauss-Newton on the exact residual
+    follows for the last digits)."""
     if not np.isfinite(y).all():
         return rss(y, period_frames, harmonics)
     a, _, _ = design(times(y.shape[0], period_frames), harmonics)
-    q, _ = np.linalg.qr(a)
-    qty = q.T @ y
-    return max(float(np.einsum("ij,ij->", y, y) - np.einsum("ij,ij->", qty, qty)), 0.0)
+    g = a.T @ a
+    b = a.T @ y
+    try:
+        c = np.linalg.cholesky(g)
+        z = np.linalg.solve(c, b)
+        explained = float(np.einsum("ij,ij->", z, z))
+    except np.linalg.LinAlgError:
+        q, _ = np.linalg.qr(a)
+        qty = q.T @ y
+        explained = float(np.einsum("ij,ij->", qty, qty))
+    return max(float(np.einsum("ij,ij->", y, y)) - explained, 0.0)
 
 
 def _refine(y: np.ndarray, coarse: float, df: float, harmonics: int, lo: float, hi: float) -> float:

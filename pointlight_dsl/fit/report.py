@@ -201,6 +201,8 @@ def warn(r: dict) -> None:
         hint = f"try --frames {s[0]}:{s[1]} (explains {100 * s[2]:.0f}%)"
     elif s:
         hint = "no window of a half, a third or a quarter of the recording does better"
+    elif r.get("window_why"):
+        hint = "the steadiest part of the recording, as --frames auto found it; --warp may follow its uneven cycles"
     if s and s[2] > share and (s[0], s[1]) == (r["first"], r["end"]):
         hint = None
     print(str(Diagnostic(msg, file=r["rec"].source, hint=hint, severity="warning")), file=sys.stderr)
