@@ -25,7 +25,7 @@ THUMBS_END = "<!-- /thumbnails -->"
 FIRST = ("shum-1981", "johansson-1973", "proffitt-cutting-1979", "cutting-1978", "mocap", "lissajous")
 REGEN = bool(os.environ.get("PLDC_REGEN_GOLDEN"))
 # The published site stays small enough to keep in the repository.
-MAX_SITE_BYTES = 5_000_000
+MAX_SITE_BYTES = 7_000_000  # 45 displays and 2 designs: 5.6 MB (the svg-only gallery it replaced was 6.9 MB)
 
 
 def files_of(folder: Path) -> dict[str, bytes]:
