@@ -5,6 +5,11 @@ more of them.  The CLI prints each as one line:
 
     spec.toml:/dot/2/x/0/freq: error: must be >= 0, got -1
     spec.toml:3:7: error: invalid TOML: expected '=' after a key
+    spec.toml:/dot: warning [terak, pascal]: 13 dots: the Terak gave ...
+
+A diagnostic raised by a backend names it (``backends``); `merged` folds the
+same warning from several backends of one spec into one line, and `shown`
+keeps one warning of each kind per spec unless every one is asked for.
 """
 
 from __future__ import annotations
@@ -23,6 +28,9 @@ class Diagnostic:
     column: int | None = None
     hint: str | None = None  # "did you mean 'freq'?"
     severity: str = "error"  # or "warning"
+    backends: tuple[str, ...] = ()  # the backends that raised it, in the order they ran
+    kind: str | None = None  # a short name for what it is about ("too-many-dots"), for summaries
+    fix: str | None = None  # backend option words that would avoid it ("--dialect bwbasic")
 
     def __str__(self) -> str:
         place = self.file or "<spec>"
@@ -32,10 +40,11 @@ class Diagnostic:
                 place += f":{self.column}"
         if self.pointer is not None:
             place += f":{self.pointer or '/'}"
-        text = f"{place}: {self.severity}: {self.message}"
+        who = f" [{', '.join(self.backends)}]" if self.backends else ""
+        text = f"{place}: {self.severity}{who}: {self.message}"
         if self.hint:
             text += f"; {self.hint}"
-        return text
+        return clip(text)
 
     def in_file(self, file: str | None) -> "Diagnostic":
         from dataclasses import replace
@@ -59,6 +68,81 @@ class SpecError(Exception):
         self.diagnostics = [d if d.file else d.in_file(file) for d in self.diagnostics]
         self.args = ("\n".join(str(d) for d in self.diagnostics),)
         return self
+
+
+# A diagnostic is read on a terminal: beyond this, its middle is cut with a count.
+MAX_LINE = 300
+WARNING_MODES = ("kind", "all")
+
+
+def clip(text: str, limit: int = MAX_LINE) -> str:
+    """``text`` if it fits in ``limit`` characters, else its middle cut out with a count."""
+    if len(text) <= limit:
+        return text
+    # The place comes first and the hint last: both are kept, the middle goes.
+    cut = len(text) - limit
+    for _ in range(4):  # the note's own length depends on the count
+        note = f" [... {cut:,} characters cut ...] "
+        cut = len(text) - (limit - len(note))
+    keep = limit - len(note)
+    head = keep * 2 // 3
+    return text[:head] + note + text[len(text) - (keep - head) :]
+
+
+def kind_of(d: Diagnostic) -> str:
+    """The diagnostic's kind: its own, or "other"."""
+    return d.kind or "other"
+
+
+def merged(diags: Sequence[Diagnostic]) -> list[Diagnostic]:
+    """The same diagnostic from several backends as one naming them all, in first-seen order."""
+    out: dict[tuple, Diagnostic] = {}
+    for d in diags:
+        key = (d.file, d.pointer, d.line, d.column, d.message, d.hint, d.severity)
+        seen = out.get(key)
+        if seen is None:
+            out[key] = d
+        elif d.backends:
+            from dataclasses import replace
+
+            out[key] = replace(seen, backends=tuple(dict.fromkeys([*seen.backends, *d.backends])))
+    return list(out.values())
+
+
+def shown(diags: Sequence[Diagnostic], mode: str = "kind") -> list[Diagnostic]:
+    """The warnings to print: ``"all"`` every one as raised; ``"kind"`` (the default)
+    merged across backends and one of each kind per file, the rest counted in its hint."""
+    if mode == "all":
+        return list(diags)
+    from dataclasses import replace
+
+    first: dict[tuple, int] = {}
+    more: dict[int, int] = {}
+    out: list[Diagnostic] = []
+    for d in merged(diags):
+        key = (d.file, kind_of(d), d.severity)
+        if key in first:
+            more[first[key]] = more.get(first[key], 0) + 1
+            continue
+        first[key] = len(out)
+        out.append(d)
+    for i, n in more.items():
+        d = out[i]
+        note = f"{n} more like it (--warnings all shows every one)"
+        out[i] = replace(d, hint=f"{d.hint}; {note}" if d.hint else note)
+    return out
+
+
+def count_by_kind(diags: Sequence[Diagnostic]) -> str:
+    """"3 warnings (2 too-many-dots, 1 endpoint)", counting each warning once however many backends raised it."""
+    kinds: dict[str, int] = {}
+    unique = merged(diags)
+    for d in unique:
+        kinds[kind_of(d)] = kinds.get(kind_of(d), 0) + 1
+    if not unique:
+        return "0 warnings"
+    listed = ", ".join(f"{n} {k}" for k, n in sorted(kinds.items(), key=lambda kv: (-kv[1], kv[0])))
+    return f"{len(unique)} warning{'s' * (len(unique) != 1)} ({listed})"
 
 
 def did_you_mean(word: str, choices: Iterable[str]) -> str | None:
@@ -85,3 +169,30 @@ def pointer(path: Iterable[object]) -> str:
     """JSON pointer (RFC 6901) for a path of keys and indices."""
     parts = [str(p).replace("~", "~0").replace("/", "~1") for p in path]
     return "".join("/" + p for p in parts)
+
+
+def add_reporting(parser) -> None:
+    """``--warnings kind|all``, ``-q`` and ``--werror``: the same on build, check and compile."""
+    parser.add_argument(
+        "--warnings",
+        choices=WARNING_MODES,
+        default="kind",
+        help="kind: each kind of warning once per spec, the same warning from several backends as one line (default); all: every one",
+    )
+    parser.add_argument("-q", "--quiet", action="store_true", help="print nothing on success (no progress, no warnings, no summary)")
+    parser.add_argument("--werror", action="store_true", help="treat warnings as errors: exit 2 (for CI)")
+
+
+def as_errors(diags: Sequence[Diagnostic]) -> list[Diagnostic]:
+    """Warnings promoted by --werror."""
+    from dataclasses import replace
+
+    return [replace(d, severity="error", hint=f"{d.hint}; --werror" if d.hint else "--werror") if d.severity == "warning" else d for d in diags]
+
+
+def report_lines(errors: Sequence[Diagnostic], warnings: Sequence[Diagnostic], mode: str = "kind", quiet: bool = False) -> list[str]:
+    """The diagnostic lines to print: errors as they are (merged across backends), then the warnings ``mode`` shows."""
+    lines = [str(d) for d in (errors if mode == "all" else merged(errors))]
+    if not quiet:
+        lines += [str(d) for d in shown(warnings, mode)]
+    return lines

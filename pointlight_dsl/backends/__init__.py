@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from types import ModuleType
 from typing import TYPE_CHECKING, Callable
@@ -125,14 +125,17 @@ class Job:
     quiet: bool = False
     warnings: list[Diagnostic] = field(default_factory=list)
     on_warning: Callable[[Diagnostic], None] | None = None
+    backend: str | None = None  # set by render: every warning names it
 
-    def warn(self, message: str, pointer: str | None = None, hint: str | None = None) -> None:
+    def warn(self, message: str, pointer: str | None = None, hint: str | None = None, kind: str | None = None) -> None:
         d = Diagnostic(
             message,
             file=getattr(self.source, "path", None),
             pointer=pointer,
             hint=hint,
             severity="warning",
+            backends=(self.backend,) if self.backend else (),
+            kind=kind,
         )
         self.warnings.append(d)
         if self.on_warning is not None:
@@ -148,6 +151,7 @@ def render(job: Job, backend: str) -> list[Path]:
     Returns the files written (none for standard output).
     """
     module = get(backend).load()
+    job.backend = backend
     try:
         from .estimate import check
 
@@ -156,6 +160,7 @@ def render(job: Job, backend: str) -> list[Path]:
     except SpecError as e:
         job.outputs.discard()
         # A backend's complaint is about this spec unless it names another file.
+        e.diagnostics = [d if d.backends else replace(d, backends=(backend,)) for d in e.diagnostics]
         raise e.in_file(getattr(job.source, "path", None))
     except BaseException:
         job.outputs.discard()

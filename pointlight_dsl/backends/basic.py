@@ -123,12 +123,14 @@ def render(job) -> None:
             "FOR I=0 TO M STEP 1/V runs up to and including t = M when STEP lands on it",
             pointer="/display/endpoint",
             hint="use --dialect bwbasic, which counts exactly the frames of the time base",
+            kind="endpoint",
         )
     if dialect == "bwbasic" and options.fidelity == "appendix":
         job.warn(
             "--fidelity appendix does not apply to --dialect bwbasic: its program computes in float64 "
             "(with the appendix's pi = 3.1416) and counts the design's N frames",
             hint="use --dialect gwbasic for the appendix's single precision and STEP accumulation",
+            kind="fidelity-ignored",
         )
     if dialect == "appendix":
         _render_appendix(job, spec_path)
@@ -191,6 +193,8 @@ def _refuse_motion_the_listing_lacks(display: Display, spec_path: str) -> None:
                     file=spec_path,
                     pointer=f"/dot/{index}/{key}",
                     hint="use --dialect gwbasic or --dialect bwbasic, which implement drift and visibility windows",
+                    kind="appendix-cannot-express",
+                    fix="--dialect bwbasic",
                 )
             )
 

@@ -66,7 +66,7 @@ def render(job) -> None:
     apparatus = _apparatus(job)
     width_px, height_px = _size(opts.size, display.field)
     if opts.fill and opts.size is not None:
-        job.warn("html: --size has no effect with --fill")
+        job.warn("--size has no effect with --fill", kind="no-effect")
     options = {
         "width_px": width_px,
         "height_px": height_px,

@@ -371,6 +371,7 @@ def plan(job) -> Plan:
             f"{pix_out} needs an even width and height: the video is {canvas_w}x{canvas_h}, "
             f"the {width}x{height} picture with a background-coloured edge on the right or bottom",
             hint="choose an even --size, or --pix-fmt yuv444p for odd sizes",
+            kind="odd-size",
         )
     rate = Fraction(display.frame_rate_hz).limit_denominator(1001 * 1000)
     if rate <= 0:

@@ -109,6 +109,7 @@ def render(job) -> None:
             f"--fidelity {options.fidelity} does not apply to the pascal backend: its program computes the "
             "terak backend's exact time base (t = I/V, exact pi)",
             hint="use --backend basic --dialect gwbasic for the appendix's arithmetic",
+            kind="fidelity-ignored",
         )
     _check_integers(display, file)
     # The terak backend's checks and warnings, on the exact time base the program counts.

@@ -97,7 +97,7 @@ def render(job) -> None:
     if opts.animate:
         for name in ("sample_marks", "labels"):
             if getattr(opts, name) is not None:
-                job.warn(f"svg: --{name.replace('_', '-')} has no effect with --animate")
+                job.warn(f"--{name.replace('_', '-')} has no effect with --animate", kind="no-effect")
         radius = _positive(opts.dot_radius, DEFAULT_DOT_RADIUS_PX, "--dot-radius")
         text = animation(display, mapping, samples, len(t), radius, fidelity=fidelity)
     else:

@@ -249,10 +249,11 @@ def report_limits(job, plan: "_Plan") -> None:
         if limits.clipped_frames[d]:
             job.warn(
                 f"dot '{name}' leaves the 320x240 screen in {limits.clipped_frames[d]} of {plan.frames} "
-                f"frames (first at frame {limits.first_clipped[d]}); its block is clipped at the edge"
+                f"frames (first at frame {limits.first_clipped[d]}); its block is clipped at the edge",
+                kind="leaves-screen",
             )
     if limits.hidden_frames:
-        job.warn(_hidden_message(plan.frame_rate_hz, limits.hidden_frames))
+        job.warn(_hidden_message(plan.frame_rate_hz, limits.hidden_frames), kind="hidden-frames")
 
 
 @dataclass
@@ -293,7 +294,7 @@ def _plan(job, encoding: str | None = None) -> _Plan:
         message = f"{len(names)} dots: the Terak gave satisfactory motion for at most {SATISFACTORY_DOTS} (Shum 1981)"
         if strict:
             raise error(message + " (--strict)", pointer="/dot")
-        job.warn(message, pointer="/dot")
+        job.warn(message, pointer="/dot", kind="too-many-dots")
     fidelity = options.fidelity  # the appendix fidelity changes the frame count
     return _Plan(
         display,

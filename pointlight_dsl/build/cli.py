@@ -6,8 +6,9 @@ import argparse
 import sys
 
 from .. import backends
-from ..diagnostics import Diagnostic, SpecError
+from ..diagnostics import Diagnostic, SpecError, add_reporting, report_lines
 from ..spec.limits import add_output_cap, apply_output_cap
+from .config import CONFIG_NAME
 from .engine import build
 from .executors import cpu_count
 from .plan import parse_backends, parse_option_args
@@ -23,15 +24,16 @@ def add_arguments(parser: argparse.ArgumentParser, command: str) -> None:
             "--backend",
             "-b",
             metavar="NAMES",
-            help=f"comma-separated backends (default: all: {','.join(backends.BACKENDS)})",
+            help=f"comma-separated backends (default: those DIR's {CONFIG_NAME} names, else all: {','.join(backends.BACKENDS)})",
         )
         parser.add_argument(
             "-O",
             "--option",
             action="append",
             metavar="BACKEND:OPTIONS",
-            help="options for one backend, as pldc compile takes them (repeatable): -O 'mp4:--lossless --size 1920x1080'",
+            help=f"options for one backend, as pldc compile takes them (repeatable), over {CONFIG_NAME}'s: -O 'mp4:--lossless --size 1920x1080'",
         )
+        add_reporting(parser)
         parser.add_argument(
             "--check",
             action="store_true",
@@ -90,11 +92,12 @@ def _run(args: argparse.Namespace, command: str, executor) -> int:
             print(f"note: {line}", file=sys.stderr)
         print(report.summary())
         return report.status
-    names = parse_backends(args.backend)
-    report = build(args.dir, args.out, names, args.jobs, backend_args=parse_option_args(args.option), executor=executor)
-    for d in [*report.errors, *report.warnings]:
-        print(str(d), file=sys.stderr)
-    for line in report.internal:
+    names = parse_backends(args.backend) if args.backend else None
+    report = build(
+        args.dir, args.out, names, args.jobs, progress=not args.quiet, backend_args=parse_option_args(args.option), executor=executor, werror=args.werror
+    )
+    for line in [*report_lines(report.errors, report.warnings, args.warnings, args.quiet), *report.internal]:
         print(line, file=sys.stderr)
-    print(report.summary())
+    if not (args.quiet and report.status == 0):
+        print(report.summary())
     return report.status

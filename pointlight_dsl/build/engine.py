@@ -13,17 +13,20 @@ from __future__ import annotations
 import hashlib
 import json
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any, Sequence
 
 from .. import backends
 from ..design import build as design_build
-from ..diagnostics import Diagnostic, SpecError
+from ..diagnostics import Diagnostic, SpecError, as_errors
 from ..backends.estimate import free_bytes
 from ..spec.limits import human_bytes
 from ..output import Outputs
 from ..progress import Progress
 from . import manifest, plan
+from .config import BuildConfig
+from .config import load as load_config
 from .executors import Executor, Result, make_executor
 from .index import display_info, index_markdown
 from .lock import OutdirLock
@@ -52,12 +55,17 @@ def build(
     progress: bool = True,
     backend_args: dict[str, list[str]] | None = None,
     executor: Executor | None = None,
+    config: BuildConfig | None = None,
+    werror: bool = False,
 ) -> BuildReport:
     """Build every spec under ``root`` with each backend into ``outdir``.
 
-    ``backend_args`` gives a backend options as on the command line
-    ({"mp4": ["--lossless"]}); the others take their defaults.  ``executor``
+    The library's pldc-build.toml (``config``, default: read from ``root``)
+    names the backends (``backend_names`` selects others) and their options
+    by folder; ``backend_args`` gives a backend options as on the command
+    line ({"mp4": ["--lossless"]}), over the configuration's.  ``executor``
     runs the jobs (default: this process for ``jobs=1``, else a local pool).
+    With ``werror`` an output with a warning fails, unwritten, as with an error.
 
     Returns what was built, skipped, removed and what failed; a bad spec does
     not stop the others.  A second build into the same ``outdir`` at the same
@@ -69,23 +77,27 @@ def build(
         raise SpecError(Diagnostic("not a folder", file=str(root)))
     if outdir.exists() and not outdir.is_dir():
         raise SpecError(Diagnostic("the output folder is not a folder", file=str(outdir)))
-    names = list(backend_names) if backend_names else list(backends.BACKENDS)
-    options = backend_options(names, backend_args)
+    if config is None:
+        config = load_config(root)
+    names = list(backend_names) if backend_names else list(config.backends)
+    backend_options(names, backend_args)  # a bad -O is refused before any work
     specs = discover(root, exclude=[outdir])
     refuse_outdir_holding_specs(root, outdir)
     if not specs and manifest.read(outdir) is None:
         raise SpecError(Diagnostic("no .toml or .json specs found", file=str(root)))
     outdir.mkdir(parents=True, exist_ok=True)
     with OutdirLock(outdir):
-        report = _Build(root, outdir, names, options, progress).run(specs, jobs, executor)
+        report = _Build(root, outdir, names, config, backend_args or {}, not backend_names, progress, werror).run(specs, jobs, executor)
     report.seconds = time.monotonic() - start
     return report
 
 
 class _Build:
-    def __init__(self, root: Path, outdir: Path, names: list[str], options: dict, progress: bool):
-        self.root, self.outdir, self.names, self.options, self.progress = root, outdir, names, options, progress
-        self.opts_json = {n: options_json(o) for n, o in options.items()}
+    def __init__(self, root: Path, outdir: Path, names: list[str], config: BuildConfig, cli_args: dict, configured: bool, progress: bool, werror: bool = False):
+        self.root, self.outdir, self.names, self.progress = root, outdir, names, progress
+        self.config, self.cli_args, self.configured, self.werror = config, cli_args, configured, werror
+        self._options: dict[tuple[str, tuple[str, ...]], tuple[Any, dict[str, Any]]] = {}
+        self.dropped: set[tuple[str, str]] = set()  # (spec, backend) the configuration no longer builds
         self.report = BuildReport()
         old = manifest.read(outdir) or {"outputs": [], "specs": {}}
         self.old = old
@@ -99,6 +111,7 @@ class _Build:
         self._write_cost_s = 0.0
         self._last_write = 0.0
         self._live: set[str] = set()
+        self._why: dict[str, str] = {}  # failed output -> what was wrong
 
     def run(self, specs: list[Path], jobs: int | None, executor: Executor | None) -> BuildReport:
         report = self.report
@@ -136,6 +149,18 @@ class _Build:
         report.skipped.sort()
         return report
 
+    def options_for(self, rel: str, backend: str) -> tuple[Any, dict[str, Any]]:
+        """The effective options of one output: defaults < [options] < [[folder]]s < -O."""
+        words = (*self.config.argv_for(rel, backend), *self.cli_args.get(backend, ()))
+        key = (backend, words)
+        if key not in self._options:
+            try:
+                opts = backends.parse_options(backend, list(words))
+            except SpecError as e:
+                raise e.in_file(self.config.path or "pldc build")
+            self._options[key] = (opts, options_json(opts))
+        return self._options[key]
+
     def _plan(self, inputs: list) -> list[Task]:
         report, tasks = self.report, []
         claimed: dict[str, str] = {}  # primary output -> spec that makes it
@@ -152,8 +177,13 @@ class _Build:
                 report.failed.append(rel)
                 continue
             stale = []
-            for n in self.names:
-                key = job_key(sha, n, self.opts_json[n])
+            chosen = self.config.backends_for(rel, self.names)
+            # A no-flag build makes exactly what the configuration says; -b keeps
+            # the other backends' outputs, less those the spec's folder omits.
+            every = self.config.backends_for(rel, None) if self.configured else chosen
+            self.dropped.update((rel, n) for n in (backends.BACKENDS if self.configured else self.names) if n not in every)
+            for n in chosen:
+                key = job_key(sha, n, self.options_for(rel, n)[1])
                 entry = self.old_entries.get((rel, n))
                 if entry is not None and entry["key"] == key and manifest.files_intact(self.outdir, entry):
                     self.entries[(rel, n)] = entry
@@ -169,6 +199,12 @@ class _Build:
             except SpecError as e:
                 report.errors.extend(e.diagnostics)
                 report.failed.extend(f"{rel} ({n})" for n in stale)
+                self._why.update({f"{rel} ({n})": e.diagnostics[0].message for n in stale})
+                continue
+            if self.werror and warnings:
+                report.errors.extend(as_errors(warnings))
+                report.failed.extend(f"{rel} ({n})" for n in stale)
+                self._why.update({f"{rel} ({n})": f"{warnings[0].message} (--werror)" for n in stale})
                 continue
             report.warnings.extend(warnings)
             sha = getattr(source, "sha256", sha)  # if the file changed under us: what was compiled
@@ -188,7 +224,8 @@ class _Build:
                     report.failed.append(f"{rel} ({n})")
                     continue
                 claimed[primary] = rel
-                tasks.append(Task(rel, n, job_key(sha, n, self.opts_json[n]), primary, display, source, self.options[n]))
+                opts, opts_json = self.options_for(rel, n)
+                tasks.append(Task(rel, n, job_key(sha, n, opts_json), primary, display, source, opts))
         return tasks
 
     def _take(self, result: Result) -> None:
@@ -197,7 +234,9 @@ class _Build:
         # Backends name the spec by its path in the library; the user wants the file.
         where = str(self.root / t.spec)
         warnings = [d.in_file(where) if d.file == t.spec else d for d in result.warnings]
-        errors = [d.in_file(where) if d.file == t.spec else d for d in result.errors]
+        errors = [self._with_fix(d.in_file(where) if d.file == t.spec else d, t) for d in result.errors]
+        if self.werror and warnings:
+            errors, warnings = [*errors, *as_errors(warnings)], []
         self._diags[(t.spec, t.backend)] = (warnings, errors)
         if result.internal is not None:
             report.internal.append(f"{where}: error: internal error in backend '{t.backend}': {result.internal}")
@@ -210,13 +249,14 @@ class _Build:
                 errors.extend(e.diagnostics)
         if errors:
             report.failed.append(f"{t.spec} ({t.backend})")
+            self._why[f"{t.spec} ({t.backend})"] = errors[0].message
             return
         self.entries[(t.spec, t.backend)] = {
             "path": t.primary,
             "spec": t.spec,
             "spec_sha256": getattr(t.source, "sha256", None),
             "backend": t.backend,
-            "options": self.opts_json[t.backend],
+            "options": self.options_for(t.spec, t.backend)[1],
             "compiler_version": plan.__version__,  # read at run time: tests change it
             "compiler_sha256": compiler_sha256(),
             "key": t.key,
@@ -225,6 +265,12 @@ class _Build:
         }
         report.built.append(t.primary)
         self._record(final=False)
+
+    def _with_fix(self, d: Diagnostic, t: Task) -> Diagnostic:
+        # The backend knows which of its options would do; the build knows where to set it.
+        if not d.fix:
+            return d
+        return replace(d, hint=self.config.fix_hint(t.spec, t.backend, d.fix))
 
     def _write(self, result: Result) -> None:
         targets = {}
@@ -249,7 +295,7 @@ class _Build:
         entries = dict(self.entries)
         specs = dict(self.spec_info)
         for key, entry in self.old_entries.items():
-            if key in entries:
+            if key in entries or key in self.dropped:
                 continue
             if final and not self.report.interrupted and key[0] not in self._live:
                 continue  # its spec is gone: dropped (its files go, unless claimed)
@@ -290,4 +336,5 @@ class _Build:
             self._write_cost_s = 0.0
             self._record(final=True)
             text = manifest.text(self.spec_root, entries, specs, self._designs)
-            manifest.write_if_changed(self.outdir / INDEX_NAME, index_markdown(json.loads(text)))
+            failures = [(f, self._why.get(f, "")) for f in self.report.failed]
+            manifest.write_if_changed(self.outdir / INDEX_NAME, index_markdown(json.loads(text), failures=failures))

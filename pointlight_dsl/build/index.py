@@ -108,14 +108,17 @@ def _components_text(dot: Any) -> str:
     return "; ".join(axes) or "still"
 
 
-def index_markdown(manifest: dict[str, Any], link_prefix: str = "", heading: str = "#", first: Sequence[str] = ()) -> str:
+def index_markdown(
+    manifest: dict[str, Any], link_prefix: str = "", heading: str = "#", first: Sequence[str] = (), failures: Sequence[tuple[str, str]] = ()
+) -> str:
     """A Markdown gallery of a built library from its manifest.
 
     Each display: its SVG (if built), title, reference, description, time
     base, dots as written in the spec and links to every output.  Links are
     relative to OUTDIR, with ``link_prefix`` put in front (for a page that
     lives elsewhere).  Folders come in alphabetical order, those named in
-    ``first`` before the rest.
+    ``first`` before the rest.  ``failures`` ("spec (backend)", why) are
+    listed at the end, so that the index says what it lacks.
     """
     by_spec: dict[str, list[dict[str, Any]]] = {}
     for e in manifest["outputs"]:
@@ -163,4 +166,7 @@ def index_markdown(manifest: dict[str, Any], link_prefix: str = "", heading: str
             lines.append(f"| dot `{md_code(dot['name'])}` | at ({_num(cx)}, {_num(cy)}): `{md_code(dot['written'])}` |")
         links = ", ".join(f"[{md_text(e['backend'])}]({link_prefix}{md_link(e['path'])})" for e in outs)
         lines.append(f"| outputs | {links} |")
+    if failures:
+        lines += ["", f"{heading}# Not built", "", f"{len(failures)} output{'s' * (len(failures) != 1)} failed in the last build:", ""]
+        lines += [f"- `{md_code(what)}`: {md_text(why)}" if why else f"- `{md_code(what)}`" for what, why in failures]
     return "\n".join(lines) + "\n"

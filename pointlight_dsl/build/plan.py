@@ -23,6 +23,7 @@ from .._version import __version__
 from ..diagnostics import Diagnostic, SpecError
 from ..spec.limits import guarded
 from ..spec.parser import SUFFIXES as SPEC_SUFFIXES
+from .config import CONFIG_NAME
 
 MANIFEST_NAME = "pldc-manifest.json"
 INDEX_NAME = "index.md"
@@ -83,7 +84,7 @@ def job_key(spec_sha256: str, backend: str, options: dict[str, Any], compiler_ve
 def discover(root: Path, exclude: Sequence[Path] = ()) -> list[Path]:
     """Every spec file under ``root`` (recursive), in a stable order.
 
-    Hidden folders, build manifests and the ``exclude`` folders (the build's
+    Hidden folders, build manifests and configurations and the ``exclude`` folders (the build's
     own OUTDIR, when it lies inside ``root``) are skipped.  Symbolic links to
     folders are not followed (no loops); only regular files are specs.
     """
@@ -98,7 +99,7 @@ def discover(root: Path, exclude: Sequence[Path] = ()) -> list[Path]:
         dirs[:] = sorted(d for d in dirs if not d.startswith(".") and not any((here / d).resolve() == s for s in skip))
         for name in files:
             path = here / name
-            if name.startswith(".") or path.suffix.lower() not in SPEC_SUFFIXES or name == MANIFEST_NAME:
+            if name.startswith(".") or path.suffix.lower() not in SPEC_SUFFIXES or name in (MANIFEST_NAME, CONFIG_NAME):
                 continue
             if not path.is_file():  # a FIFO, a device, a dangling link: not a spec
                 continue

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from ..diagnostics import Diagnostic
+from ..diagnostics import Diagnostic, count_by_kind
 from .plan import MANIFEST_NAME
 
 
@@ -32,8 +32,8 @@ class BuildReport:
         parts = [f"{len(self.built)} built", f"{len(self.skipped)} up to date"]
         if self.removed:
             parts.append(f"{len(self.removed)} removed")
-        if self.failed:
-            parts.append(f"{len(self.failed)} failed")
+        parts.append(f"{len(self.failed)} failed")
+        parts.append(count_by_kind(self.warnings))
         if self.interrupted:
             parts.append(f"{self.not_run} not built")
             return f"pldc build: interrupted: {', '.join(parts)}; what was built is in place and recorded in {MANIFEST_NAME} ({self.seconds:.1f} s)"

@@ -32,8 +32,8 @@ def check_display(display: ir.Display, file: str | None = None, groups: list[Gro
         groups = [Group(f"/dot/{i}", f"dot '{d.name}'", (i,)) for i, d in enumerate(display.dots)]
     warnings = []
 
-    def warn(g: Group, message: str, hint: str | None = None) -> None:
-        warnings.append(Diagnostic(message, file=file, pointer=g.pointer, hint=hint, severity="warning"))
+    def warn(g: Group, message: str, hint: str | None = None, kind: str | None = None) -> None:
+        warnings.append(Diagnostic(message, file=file, pointer=g.pointer, hint=hint, severity="warning", kind=kind))
 
     def which(g: Group, hits: list[int]) -> str:
         # A figure's warning names the dots it is about.
@@ -52,6 +52,7 @@ def check_display(display: ir.Display, file: str | None = None, groups: list[Gro
                 f"{g.label} has components above the Nyquist limit of {nyquist:g} cycles per display cycle{which(g, hits)} "
                 f"(freq {_freqs(fast)}): with {display.samples_per_cycle:g} samples per cycle they alias on screen",
                 "raise samples_per_cycle",
+                "aliasing",
             )
     _check_field(display, cols, groups, warn)
     # A display loops seamlessly only if every component completes whole
@@ -88,6 +89,7 @@ def check_display(display: ir.Display, file: str | None = None, groups: list[Gro
                 f"{g.label} does not return to its start at t = {display.cycles:g} cycles{which(g, hits)} "
                 f"(freq {_freqs(freqs)} do not complete whole periods): {effect}",
                 "choose cycles so that every component completes whole periods",
+                "not-looping",
             )
     return warnings
 
@@ -154,4 +156,4 @@ def _check_field(display: ir.Display, cols: Columns, groups: list[Group], warn) 
         else:
             message = f"{g.label} leaves the {width:g} x {height:g} field{names} (x from {x0:.4g} to {x1:.4g}, y from {y0:.4g} to {y1:.4g})"
             hint = "move its center, shrink its motion or enlarge the field"
-        warn(g, message, hint)
+        warn(g, message, hint, "leaves-field")

@@ -404,5 +404,6 @@ def edge_on_warning(figure: CompiledFigure, figure3d: Figure3D, display: ir.Disp
             pointer=figure.pointer + "/view",
             hint="turn the view (azimuth, elevation) a little",
             severity="warning",
+            kind="edge-on",
         )
     return None
