@@ -157,41 +157,86 @@ def _compile(path: str, args: argparse.Namespace, show_warnings: bool = True):
     return compiled
 
 
+# The backend an output file's suffix asks for, when --backend is left out.
+SUFFIX_BACKENDS = {".csv": "csv", ".svg": "svg", ".mp4": "mp4", ".html": "html", ".bas": "basic", ".pas": "pascal", ".tfs": "terak", ".fb": "terak"}
+# Suffixes no backend writes, which a reader would open as something else.
+FOREIGN_SUFFIXES = (".png", ".jpg", ".jpeg", ".gif", ".webp", ".bmp", ".tif", ".tiff", ".pdf", ".webm", ".mov", ".avi", ".mkv", ".json", ".toml")
+
+
+def backend_for_output(backend: str | None, output: str | None, file: str) -> str:
+    """The backend to run: ``backend``, or the one ``output``'s suffix names; a contradiction is a SpecError."""
+    suffix = Path(output).suffix.lower() if output and output != "-" else ""
+    implied = SUFFIX_BACKENDS.get(suffix)
+    if backend is None:
+        if output == "-":
+            raise SpecError(Diagnostic("-o - (standard output) has no suffix to choose the backend by: give --backend", file=file))
+        if implied is None:
+            known = " ".join(SUFFIX_BACKENDS)
+            said = f"'{suffix}' names no backend" if suffix else "no -o FILE to choose it by" if not output else f"'{output}' has no suffix"
+            raise SpecError(Diagnostic(f"which backend? {said} (suffixes: {known})", file=file, hint="give --backend NAME or -o FILE with one of those suffixes"))
+        return implied
+    name = backend_registry.get(backend).name
+    if (implied is not None and implied != name) or suffix in FOREIGN_SUFFIXES:
+        what = f"the {implied} backend's" if implied else "no backend's"
+        raise SpecError(
+            Diagnostic(
+                f"-o {output}: '{suffix}' is {what} suffix, and --backend is {name} (which writes {backend_registry.BACKENDS[name].suffix})",
+                file=file,
+                hint=f"name the file {Path(output).stem}{backend_registry.BACKENDS[name].suffix}" + (f", or leave out --backend to write {implied}" if implied else ""),
+            )
+        )
+    return name
+
+
 def _cmd_compile(parser: argparse.ArgumentParser, rest: list[str]) -> int:
-    parser.epilog = "pldc compile --backend NAME --help lists that backend's own options"
+    from .diagnostics import add_reporting, as_errors, report_lines
+
+    parser.epilog = "pldc compile --backend NAME --help lists that backend's own options; without --backend, -o's suffix chooses it"
     parser.add_argument("spec", help="the spec file (.toml or .json)")
-    parser.add_argument("--backend", "-b", required=True, help=f"one of: {', '.join(backend_registry.BACKENDS)}")
+    parser.add_argument("--backend", "-b", help=f"one of: {', '.join(backend_registry.BACKENDS)} (default: from -o's suffix)")
     parser.add_argument("-o", "--output", help="output file; '-' for standard output (text backends)")
-    parser.add_argument("--quiet", "-q", action="store_true", help="no progress bar and no warnings")
+    add_reporting(parser)
     _add_max_samples(parser)
     # First find the backend (its options join the parser), then parse all;
     # --help waits for the second pass, so that it lists the backend's options.
     first = argparse.ArgumentParser(add_help=False)
     first.add_argument("--backend", "-b")
+    first.add_argument("-o", "--output")
     known, _ = first.parse_known_args(rest)
-    if known.backend is None:
-        parser.parse_args(rest)  # exits: prints --help, or says --backend is missing
-        return 2
-    backend = backend_registry.get(known.backend)
+    if known.backend is None and (known.output is None or "-h" in rest or "--help" in rest):
+        parser.parse_args(rest)  # exits: prints --help, or says what is missing
+        if known.output is None:
+            raise SpecError(Diagnostic("give --backend NAME, or -o FILE whose suffix names it (.csv .svg .mp4 .html .bas .pas .tfs .fb)", file="pldc compile"))
+    backend = backend_registry.get(backend_for_output(known.backend, known.output, "pldc compile"))
     backend_registry.options_parser(backend.name, parser)
     args = parser.parse_args(rest)
-    compiled = _compile(args.spec, args, show_warnings=not args.quiet)
+    compiled = _compile(args.spec, args, show_warnings=False)
+    warnings = list(compiled.warnings)
+    if args.werror and warnings:
+        raise SpecError(as_errors(warnings))
     if args.output == "-":
         if not backend.text:
             raise SpecError(Diagnostic(f"backend '{backend.name}' writes binary files: give -o FILE{backend.suffix}", file=args.spec))
         target = None
     else:
         target = Path(args.output) if args.output else Path(Path(args.spec).stem + backend.suffix)
-    options = argparse.Namespace(**{k: v for k, v in vars(args).items() if k not in ("spec", "backend", "output", "quiet", "max_samples")})
+    options = argparse.Namespace(**{k: v for k, v in vars(args).items() if k not in ("spec", "backend", "output", "quiet", "max_samples", "warnings", "werror")})
+
+    def on_warning(d: Diagnostic) -> None:
+        if args.werror:  # the outputs are discarded: nothing is written
+            raise SpecError(as_errors([d]))
+
     job = backend_registry.Job(
         compiled.display,
         Outputs(target, inputs=(args.spec,)),
         options,
         source=compiled.source,
         quiet=args.quiet,
-        on_warning=None if args.quiet else (lambda d: _print_diagnostics([d])),
+        on_warning=on_warning,
     )
     backend_registry.render(job, backend.name)
+    for line in report_lines([], [*warnings, *job.warnings], args.warnings, args.quiet):
+        print(line, file=sys.stderr)
     return 0
 
 
@@ -209,28 +254,49 @@ def spec_files(paths: Sequence[str]) -> list[str]:
 
 
 def _cmd_check(parser: argparse.ArgumentParser, rest: list[str]) -> int:
+    from .diagnostics import add_reporting, as_errors, report_lines
+
     parser.add_argument("paths", nargs="+", metavar="SPEC_OR_DIR")
-    parser.add_argument("--strict", action="store_true", help="treat warnings as errors")
+    add_reporting(parser)
+    parser.add_argument("--strict", action="store_true", help="the same as --werror")
     _add_max_samples(parser)
     args = parser.parse_args(rest)
+    werror = args.werror or args.strict
     files = spec_files(args.paths)
-    if not files:
+    from .build.config import CONFIG_NAME
+
+    # A library's build configuration is checked with the library (or when named).
+    configs = [str(Path(p) / CONFIG_NAME) for p in args.paths if (Path(p) / CONFIG_NAME).is_file()]
+    configs += [f for f in files if Path(f).name == CONFIG_NAME]
+    files = [f for f in files if Path(f).name != CONFIG_NAME]
+    if not files and not configs:
         raise SpecError(Diagnostic("no .toml or .json specs found", file=" ".join(args.paths)))
     bad = 0
+    for f in configs:
+        from .build.config import load as load_config
+
+        try:
+            load_config(Path(f).parent)
+        except SpecError as e:
+            _print_diagnostics(e.diagnostics)
+            bad += 1
     for f in files:
         try:
             from .design.cli import check_path
 
             warnings = check_path(f, args.max_samples)  # None: not a design
             if warnings is None:
-                warnings = _compile(f, args).warnings
-            else:
-                _print_diagnostics(warnings)
-            bad += bool(args.strict and warnings)
+                warnings = _compile(f, args, show_warnings=False).warnings
+            if werror and warnings:
+                raise SpecError(as_errors(warnings))
+            for line in report_lines([], warnings, args.warnings, args.quiet):
+                print(line, file=sys.stderr)
         except SpecError as e:
             _print_diagnostics(e.diagnostics)
             bad += 1
-    print(f"pldc check: {len(files)} spec{'s' * (len(files) != 1)}, {bad} with problems", file=sys.stderr)
+    if bad or not args.quiet:
+        also = f" and {CONFIG_NAME}" if configs else ""
+        print(f"pldc check: {len(files)} spec{'s' * (len(files) != 1)}{also}, {bad} with problems", file=sys.stderr)
     return 2 if bad else 0
 
 

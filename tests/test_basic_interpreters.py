@@ -48,7 +48,7 @@ from pointlight_dsl.design.model import is_design_file
 
 ROOT = Path(__file__).resolve().parent.parent
 GOLDEN = ROOT / "tests" / "golden" / "basic"
-LIBRARY_SPECS = sorted(p for p in (ROOT / "library").rglob("*") if p.suffix in (".toml", ".json") and not is_design_file(p))
+LIBRARY_SPECS = sorted(p for p in (ROOT / "library").rglob("*") if p.suffix in (".toml", ".json") and p.name != "pldc-build.toml" and not is_design_file(p))
 FULL = os.environ.get("PLDC_QUICK_BASIC") != "1"
 
 needs_bwbasic = pytest.mark.skipif(shutil.which("bwbasic") is None, reason="bwbasic is not installed (apt-get install bwbasic)")

@@ -140,7 +140,7 @@ def _round_trip(pldc, tmp_path, spec: Path, *extra) -> tuple[ir.Display, ir.Disp
 def library_specs():
     from pointlight_dsl.design.model import is_design_file
 
-    return sorted(p for p in LIBRARY.rglob("*") if p.suffix in (".toml", ".json") and not is_design_file(p))
+    return sorted(p for p in LIBRARY.rglob("*") if p.suffix in (".toml", ".json") and p.name != "pldc-build.toml" and not is_design_file(p))
 
 
 def _plain(display: ir.Display) -> bool:

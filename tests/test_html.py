@@ -22,7 +22,7 @@ from pointlight_dsl.design.model import is_design_file
 from pointlight_dsl.output import Outputs
 
 ROOT = Path(__file__).resolve().parent.parent
-LIBRARY_SPECS = sorted(p for p in (ROOT / "library").rglob("*") if p.suffix in (".toml", ".json") and not is_design_file(p))
+LIBRARY_SPECS = sorted(p for p in (ROOT / "library").rglob("*") if p.suffix in (".toml", ".json") and p.name != "pldc-build.toml" and not is_design_file(p))
 
 
 def render_display(display: ir.Display, path: Path, **options) -> Path:

@@ -18,7 +18,7 @@ from pointlight_dsl.design.model import is_design_file
 REPO = Path(__file__).resolve().parent.parent
 LIBRARY = REPO / "library"
 # Designs (library/designs/) are sets of conditions, tested in test_designs.py.
-SPECS = sorted(p for p in LIBRARY.rglob("*") if p.suffix in (".toml", ".json") and not is_design_file(p))
+SPECS = sorted(p for p in LIBRARY.rglob("*") if p.suffix in (".toml", ".json") and p.name != "pldc-build.toml" and not is_design_file(p))
 SHUM = LIBRARY / "shum-1981"
 
 

@@ -33,7 +33,7 @@ ROOT = Path(__file__).resolve().parent.parent
 GOLDEN = ROOT / "tests" / "golden" / "pascal"
 PAPER_SPECS = sorted((ROOT / "tests" / "golden" / "basic").glob("*.toml"))
 # Designs (sets of conditions, tests/test_designs.py) are not specs.
-LIBRARY_SPECS = sorted(p for p in (ROOT / "library").rglob("*") if p.suffix in (".toml", ".json") and not is_design_file(p))
+LIBRARY_SPECS = sorted(p for p in (ROOT / "library").rglob("*") if p.suffix in (".toml", ".json") and p.name != "pldc-build.toml" and not is_design_file(p))
 REGEN = os.environ.get("PLDC_REGEN_GOLDEN") == "1"
 TIMEOUT_S = 300
 

@@ -206,7 +206,7 @@ def test_dots_leaving_the_screen_and_overlapping(tmp_path):
 
 
 # Designs (sets of conditions, tests/test_designs.py) are not specs.
-LIBRARY_SPECS = sorted(p for p in (ROOT / "library").rglob("*") if p.suffix in (".toml", ".json") and not is_design_file(p))
+LIBRARY_SPECS = sorted(p for p in (ROOT / "library").rglob("*") if p.suffix in (".toml", ".json") and p.name != "pldc-build.toml" and not is_design_file(p))
 
 
 @pytest.mark.parametrize("spec", LIBRARY_SPECS, ids=lambda p: str(p.relative_to(ROOT / "library")))
@@ -357,11 +357,11 @@ def test_cli_compile_and_warnings(tmp_path, pldc):
     )
     run = pldc("compile", spec, "--backend", "terak", "-o", tmp_path / "edge.fb", "--block-size", "2")
     assert run.code == 0, run.err
-    assert "edge.toml: warning: dot 'dot1' leaves the 320x240 screen" in run.err
+    assert "edge.toml: warning [terak]: dot 'dot1' leaves the 320x240 screen" in run.err
     head, _ = dump_frames(tmp_path / "edge.fb")
     assert head["frames"] == 5
     run = pldc("compile", spec, "--backend", "terak", "-o", tmp_path / "edge.tfs", "--strict")
-    assert run.code == 2 and "edge.toml: error: dot 'dot1' leaves" in run.err
+    assert run.code == 2 and "edge.toml: error [terak]: dot 'dot1' leaves" in run.err
     assert not (tmp_path / "edge.tfs").exists()
 
 

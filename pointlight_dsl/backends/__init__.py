@@ -160,8 +160,10 @@ def render(job: Job, backend: str) -> list[Path]:
     except SpecError as e:
         job.outputs.discard()
         # A backend's complaint is about this spec unless it names another file.
-        e.diagnostics = [d if d.backends else replace(d, backends=(backend,)) for d in e.diagnostics]
-        raise e.in_file(getattr(job.source, "path", None))
+        # Named by the backend when about the spec (a file it cannot write is not the backend's).
+        spec = getattr(job.source, "path", None)
+        e.diagnostics = [replace(d, backends=(backend,)) if not d.backends and d.file in (None, spec) else d for d in e.diagnostics]
+        raise e.in_file(spec)
     except BaseException:
         job.outputs.discard()
         raise
