@@ -85,7 +85,7 @@ def clip(text: str, limit: int = MAX_LINE) -> str:
         note = f" [... {cut:,} characters cut ...] "
         cut = len(text) - (limit - len(note))
     keep = limit - len(note)
-    head = keep * 2 // 3
+    head = keep // 2
     return text[:head] + note + text[len(text) - (keep - head) :]
 
 

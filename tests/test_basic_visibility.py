@@ -55,7 +55,8 @@ def test_the_appendix_dialect_refuses_drift_and_windows(dot, feature, key, tmp_p
     with pytest.raises(SpecError) as e:
         render(display, tmp_path / "d.bas")
     (d,) = e.value.diagnostics
-    assert d.message == f"dot 'rim' has {feature}, which the appendix listing cannot express (it plots every point of a fixed centre plus sinusoids)"
+    assert d.message == f"dot 'rim' has {feature}, which the appendix listing cannot express"
+    assert d.hint.startswith("it plots every point of a fixed centre plus sinusoids")
     assert d.pointer == f"/dot/1/{key}"
     assert "--dialect gwbasic or --dialect bwbasic" in d.hint
     assert list(tmp_path.iterdir()) == []  # neither listing nor decks

@@ -269,19 +269,8 @@ def test_verify_without_a_manifest_is_a_clear_error(tmp_path, capsys):
     assert "pldc-manifest.json" in capsys.readouterr().err
 
 
-def test_the_library_builds_and_verifies(tmp_path):
-    out = tmp_path / "library"
-    # The appendix listing cannot express drift (the translating walker, the
-    # rolling wheels): the library's BASIC is the runnable bwbasic program.
-    report = build.build(LIBRARY, out, FAST, jobs=2, progress=False, backend_args={"basic": ["--dialect", "bwbasic"]})
-    assert report.status == 0, [str(d) for d in report.errors] + report.internal
-    # The only warnings: the Terak's five-dot limit, for the 13-dot walkers.
-    others = [str(d) for d in report.warnings if "the Terak gave satisfactory motion for at most 5" not in d.message]
-    assert not others, others
-    specs = len(design_build.library_inputs(LIBRARY, build.discover(LIBRARY))[0])  # a design's conditions each count
-    assert len(report.built) == specs * len(FAST)
-    v = build.verify(out, jobs=2, progress=False)
-    assert v.problems == [] and v.checked >= specs * len(FAST)
+# The library built as it stands (its pldc-build.toml, every backend) and
+# verified: tests/test_build_config.py.
 
 
 def test_mp4_rebuilds_to_identical_frames(tmp_path):

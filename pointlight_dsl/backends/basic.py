@@ -188,11 +188,10 @@ def _refuse_motion_the_listing_lacks(display: Display, spec_path: str) -> None:
         for key, what in lacks:
             raise SpecError(
                 Diagnostic(
-                    f"dot '{dot.name}' has {what}, which the appendix listing cannot express "
-                    f"(it plots every point of a fixed centre plus sinusoids)",
+                    f"dot '{dot.name}' has {what}, which the appendix listing cannot express",
                     file=spec_path,
                     pointer=f"/dot/{index}/{key}",
-                    hint="use --dialect gwbasic or --dialect bwbasic, which implement drift and visibility windows",
+                    hint="it plots every point of a fixed centre plus sinusoids; use --dialect gwbasic or --dialect bwbasic, which implement drift and visibility windows",
                     kind="appendix-cannot-express",
                     fix="--dialect bwbasic",
                 )

@@ -155,10 +155,15 @@ class BuildConfig:
 
     def fix_hint(self, rel: str, backend: str, fix: str) -> str:
         """How to avoid a refusal whose remedy is the backend options ``fix`` ("--dialect bwbasic")."""
-        folder = rel.split("#", 1)[0].rsplit("/", 1)[0] if "/" in rel else rel.split("#", 1)[0]
-        toml = _as_toml(fix)
-        where = f"in {self.path}" if self.path else f"in a {CONFIG_NAME} at the library's root"
-        return f"to build it, set options.{backend} = {{ {toml} }} in a [[folder]] matching '{folder}' {where}, or give -O '{backend}:{fix}'"
+        spec = rel.split("#", 1)[0]
+        folder = spec.rsplit("/", 1)[0] if "/" in spec else spec
+        setting = f"options.{backend} = {{ {_as_toml(fix)} }}"
+        rule = next((r for r in reversed(self.rules) if r.matches(rel)), None)
+        if self.path and rule is not None and rule.line is not None:
+            where = f"{setting} in the [[folder]] at {self.path}:{rule.line}"
+        else:
+            where = f"a [[folder]] with match = \"{folder}\" and {setting} in {self.path or CONFIG_NAME}"
+        return f"fix: {where}, or -O '{backend}:{fix}'"
 
 
 def _as_toml(words: str) -> str:

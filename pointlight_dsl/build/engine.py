@@ -249,7 +249,7 @@ class _Build:
                 errors.extend(e.diagnostics)
         if errors:
             report.failed.append(f"{t.spec} ({t.backend})")
-            self._why[f"{t.spec} ({t.backend})"] = errors[0].message
+            self._why[f"{t.spec} ({t.backend})"] = f"{errors[0].message}; {errors[0].hint}" if errors[0].hint else errors[0].message
             return
         self.entries[(t.spec, t.backend)] = {
             "path": t.primary,

@@ -132,9 +132,12 @@ def _rebuild_tasks(entries: list[dict[str, Any]], root: Path, report: VerifyRepo
             report.problems.append(f"{entry['path']}: error: backend '{name}' is not available: {e}")
             continue
         if options_json(options) != entry["options"]:
-            # The manifest's options are JSON; rebuild with them on the defaults.
+            # The manifest's options are JSON; rebuild with them on the defaults
+            # (an option renamed since the build by its new name).
+            from ..backends.options import renamed_options
+
             try:
-                options = backends.default_options(name, **entry["options"])
+                options = backends.default_options(name, **renamed_options(name, entry["options"]))
             except SpecError as e:
                 report.problems.append(f"{entry['path']}: error: cannot rebuild with the recorded options: {e}")
                 continue
