@@ -121,7 +121,7 @@ def test_same_input_same_bytes(tmp_path):
 def test_options_reach_the_page(tmp_path):
     spec = str(ROOT / "library" / "shum-1981" / "circle.toml")
     out = tmp_path / "c.html"
-    argv = ["compile", spec, "--backend", "html", "-o", str(out), "--size", "300x200", "--dot-radius", "4",
+    argv = ["compile", spec, "--backend", "html", "-o", str(out), "--size", "300x200", "--dot-size", "4",
             "--dot-color", "#f80", "--background", "grey", "--controls"]
     assert main(argv) == 0
     p = parts(out)
@@ -151,9 +151,9 @@ def test_script_breaking_text_in_the_ir_stays_inside_its_json(tmp_path):
     [
         (["--size", "0x10"], "html: --size must be W or WxH"),
         (["--size", "20000x10"], "a canvas side may be at most 16384 px"),
-        (["--dot-radius", "-1"], "html: --dot-radius must be a number above 0"),
-        (["--dot-radius", "2 furlongs"], "html: --dot-radius must be a number above 0"),
-        (["--dot-radius", "0.2deg"], "is in degrees of visual angle, but the spec has no [apparatus]"),
+        (["--dot-size", "-1"], "--dot-size must be a length above 0"),
+        (["--dot-size", "2 furlongs"], "--dot-size must be a length above 0"),
+        (["--dot-size", "0.2deg"], "--dot-size 0.2deg: degrees need the spec's [apparatus]"),
         (["--dot-colour", "whte"], "did you mean 'white'"),
         (["--fidelity", "appendix"], "html: the browser evaluates in float64 only"),
     ],
@@ -221,7 +221,7 @@ def test_dot_radius_in_degrees_with_an_apparatus(tmp_path):
     spec.write_text(APPARATUS_SPEC.format(screen="screen_px = [1920, 1080]\nscreen_width_cm = 53.1"))
     out = tmp_path / "seen.html"
     a = apparatus.Apparatus(57, 20, (1920, 1080), 53.1)
-    assert main(["compile", str(spec), "--backend", "html", "-o", str(out), "--dot-radius", "0.1deg"]) == 0
+    assert main(["compile", str(spec), "--backend", "html", "-o", str(out), "--dot-size", "0.1deg"]) == 0
     o = _options(out)
     # 0.1 deg at 57 cm is 0.0995 cm; the field's 320 units span 20 cm.
     assert o["dot_radius_field"] == pytest.approx(2 * 57 * math.tan(math.radians(0.1) / 2) * 320 / 20, rel=1e-12)

@@ -267,8 +267,8 @@ def test_interrupt_while_ffmpeg_starts_leaves_nothing(tmp_path, monkeypatch, whe
     [
         ({"size": "640by480"}, "WIDTHxHEIGHT"),
         ({"size": "1x480"}, "between 2 and"),
-        ({"radius": 0.0}, "--radius"),
-        ({"dot_color": "whte"}, "did you mean 'white'"),
+        ({"dot_size": "0px"}, "--dot-size"),
+        ({"dot_colour": "whte"}, "did you mean 'white'"),
         ({"preset": "veryfsat"}, "did you mean 'veryfast'"),
         ({"crf": 60.0}, "--crf"),
     ],

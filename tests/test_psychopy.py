@@ -176,7 +176,7 @@ def test_library_display_lands_where_the_csv_says(pldc, tmp_path, win, spec):
     assert pldc("compile", spec, "--backend", "csv", "-o", out).code == 0
     rows = read_csv(out, display)
     mapping = PixelMapping(*WINDOW_PX, display.field)
-    stim = DotStim(win, display, dot_size_px=DOT_PX)
+    stim = DotStim(win, display, dot_size=f"{DOT_PX / 2:g}px")
     assert stim.frame_count == len(rows)
     px = mapping.to_pixels(evaluate.positions(display))
     motion = mapping.to_pixels(evaluate.positions_at(display, evaluate.sample_times(display)))  # hidden dots too
@@ -207,7 +207,7 @@ def test_walkers_frame_after_frame(pldc, tmp_path, win, name):
     assert pldc("compile", spec, "--backend", "csv", "-o", out).code == 0
     rows = read_csv(out, display)
     visible = evaluate.visibility(display)
-    stim = DotStim(win, display, dot_size_px=DOT_PX)
+    stim = DotStim(win, display, dot_size=f"{DOT_PX / 2:g}px")
     mapping = PixelMapping(*WINDOW_PX, display.field)
     motion = mapping.to_pixels(evaluate.positions_at(display, evaluate.sample_times(display)))
     on_screen = visible.sum(axis=1)
@@ -232,7 +232,7 @@ def test_appendix_fidelity_shows_what_the_listing_plots(pldc, tmp_path, win):
     out = tmp_path / "xy.csv"
     assert pldc("compile", spec, "--backend", "csv", "--fidelity", "appendix", "-o", out).code == 0
     rows = read_csv(out, display)
-    stim = DotStim(win, display, dot_size_px=DOT_PX, fidelity="appendix")
+    stim = DotStim(win, display, dot_size=f"{DOT_PX / 2:g}px", fidelity="appendix")
     assert stim.frame_count == len(rows) == 10 != display.frame_count
     mapping = PixelMapping(*WINDOW_PX, display.field)
     for i in (0, 4, 9):
@@ -268,7 +268,7 @@ def test_hidden_dots_are_not_drawn(tmp_path, win):
     visible = evaluate.visibility(display)
     mapping = PixelMapping(*WINDOW_PX, display.field)
     motion = mapping.to_pixels(evaluate.positions_at(display, evaluate.sample_times(display)))
-    stim = DotStim(win, display, dot_size_px=DOT_PX)
+    stim = DotStim(win, display, dot_size=f"{DOT_PX / 2:g}px")
     assert stim.slots.slot_count == 2  # "never" takes no element
     for i in range(display.frame_count):
         assert set(rows.get(i, {})) == set(np.flatnonzero(visible[i]))
@@ -293,7 +293,7 @@ def lives_display(lives: int = 40, frames_each: int = 6, at_once: int = 4) -> ir
 def test_short_lives_share_elements_and_land_right(win):
     display = lives_display()
     visible = evaluate.visibility(display)
-    stim = DotStim(win, display, dot_size_px=DOT_PX)
+    stim = DotStim(win, display, dot_size=f"{DOT_PX / 2:g}px")
     assert stim.slots.slot_count == visible.sum(axis=1).max() == 4
     assert stim.stim.nElements == 4
     mapping = PixelMapping(*WINDOW_PX, display.field)
@@ -327,7 +327,7 @@ def test_play_holds_each_frame_and_returns_the_key(win):
             win.winHandle.dispatch_event("on_key_press", key.SPACE, 0)
 
     win.movieFrames.clear()
-    result = play(win, display, refresh_hz=60, capture=True, on_flip=on_flip, dot_size_px=DOT_PX)
+    result = play(win, display, refresh_hz=60, capture=True, on_flip=on_flip, dot_size=f"{DOT_PX / 2:g}px")
     assert result.completed and result.schedule.divides
     assert result.refreshes == 12 and list(result.frames) == [0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 5, 5]
     assert len(win.movieFrames) == 12
@@ -399,7 +399,7 @@ def test_the_same_display_in_every_unit_lands_on_the_same_pixels(xdisplay, tmp_p
     for units in ("pix", "deg", "norm", "height", "cm"):
         w = open_window(units, monitor=mon)
         try:
-            stim = DotStim(w, display, dot_size_px=DOT_PX, apparatus=spec)
+            stim = DotStim(w, display, dot_size=f"{DOT_PX / 2:g}px", apparatus=spec)
             assert stim.stim.units == units
             if units == "deg":  # the field's right edge: 15 cm off centre at 57 cm, in PsychoPy's (linear) degrees
                 assert stim.placement.to_units(np.array([[320.0, 120.0]]), w)[0, 0] == pytest.approx(15 / (57 * 0.017455))
@@ -429,7 +429,7 @@ def test_the_field_takes_its_physical_width_on_a_calibrated_monitor(xdisplay, so
         options = dict(apparatus=SCREEN)
     w = open_window("deg", monitor=mon)
     try:
-        stim = DotStim(w, display, dot_size_px=DOT_PX, **options)
+        stim = DotStim(w, display, dot_size=f"{DOT_PX / 2:g}px", **options)
         assert stim.placement.scale_px == pytest.approx(10 * 16 / display.field[0])  # 0.5 px per field unit
         xy = evaluate.positions(display)[1]
         centre = np.array(WINDOW_PX) / 2

@@ -244,11 +244,11 @@ def test_title_labels_and_palette(tmp_path):
 
 def test_options_marks_labels_stroke(tmp_path):
     display = two_dots()
-    root = render(display, tmp_path / "p.svg", sample_marks=False, labels=False, stroke_width=3.5, dot_radius=4)
+    root = render(display, tmp_path / "p.svg", sample_marks=False, labels=False, stroke_width=3.5, dot_size="4px")
     assert root.find(".//s:path[@class='samples']", NS) is None
     assert root.find(".//s:text[@class='label']", NS) is None
     assert root.find(".//s:path[@class='trajectory']", NS).get("stroke-width") == "3.5"
-    root = render(display, tmp_path / "q.svg", dot_radius=4)
+    root = render(display, tmp_path / "q.svg", dot_size="4px")
     assert root.find(".//s:path[@class='samples']", NS).get("stroke-width") == "8"
 
 
@@ -265,8 +265,8 @@ def test_no_frames_is_a_spec_error(tmp_path):
         ({"size": "0x10"}, "--size"),
         ({"size": "big"}, "--size"),
         ({"stroke_width": -1.0}, "--stroke-width"),
-        ({"dot_radius": 0.0}, "--dot-radius"),
-        ({"dot_radius": float("nan"), "animate": True}, "--dot-radius"),
+        ({"dot_size": "0px"}, "--dot-size"),
+        ({"dot_size": "nan", "animate": True}, "--dot-size"),
     ],
 )
 def test_bad_options_are_spec_errors(tmp_path, options, message):

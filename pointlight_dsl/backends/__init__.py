@@ -102,7 +102,15 @@ def parse_options(name: str, argv: list[str]) -> argparse.Namespace:
 def default_options(name: str, **overrides) -> argparse.Namespace:
     """The backend's options with their defaults, updated by ``overrides``."""
     opts = options_parser(name).parse_args([])
-    for key, value in overrides.items():
+    from .options import renamed_options
+
+    renamed = renamed_options(name, overrides)
+    if set(renamed) != set(overrides):
+        import warnings
+
+        old = sorted(set(overrides) - set(renamed))
+        warnings.warn(f"backend '{name}' option {', '.join(old)} is deprecated and goes in the next release: use {', '.join(sorted(set(renamed) - set(overrides)))}", FutureWarning, stacklevel=2)
+    for key, value in renamed.items():
         if not hasattr(opts, key):
             raise SpecError(
                 Diagnostic(

@@ -25,7 +25,9 @@ from .. import web
 from .._version import __version__
 from ..diagnostics import Diagnostic, SpecError
 from ..ir import Display, to_json
+from ..raster import PixelMapping
 from .mp4 import parse_colour
+from .options import add_colours, add_dot_size, parse_length
 from .svg import parse_size
 
 DEFAULT_WIDTH_PX = 640
@@ -39,20 +41,13 @@ def add_arguments(group: argparse._ArgumentGroup) -> None:
     group.add_argument(
         "--size",
         default=None,
-        metavar="W[xH]",
+        metavar="WxH",
         help=f"canvas size in CSS px (default: the field's size on the screen from [apparatus] screen_px and "
         f"screen_width_cm, else {DEFAULT_WIDTH_PX} wide, height from the field's aspect)",
     )
     group.add_argument("--fill", action="store_true", help="the canvas fills the window (and follows its size) instead of --size")
-    group.add_argument(
-        "--dot-radius",
-        default=None,
-        metavar="R[deg]",
-        help=f"dot radius in field units (default {DEFAULT_DOT_RADIUS_FIELD:g}; with [apparatus] a {APPARATUS_DOT_DEG:g} deg dot), "
-        "or in degrees of visual angle with a unit, like 0.1deg (needs the spec's [apparatus])",
-    )
-    group.add_argument("--dot-colour", "--dot-color", dest="dot_colour", default="white", metavar="COLOUR", help="dot colour (default white)")
-    group.add_argument("--background", default="black", metavar="COLOUR", help="background colour (default black)")
+    add_dot_size(group, f"{DEFAULT_DOT_RADIUS_FIELD:g}; with [apparatus] a {APPARATUS_DOT_DEG:g} deg wide dot", old="--dot-radius", old_unit="")
+    add_colours(group)
     group.add_argument("--controls", action="store_true", help="show a frame counter and a slider under the canvas")
 
 
@@ -74,7 +69,7 @@ def render(job) -> None:
         # divides by its devicePixelRatio so that the field spans field_width_cm.
         "device_px": _device_px(apparatus, display) if opts.size is None else None,
         "fill": bool(opts.fill),
-        "dot_radius_field": dot_radius_field(opts.dot_radius, display, apparatus),
+        "dot_radius_field": dot_radius_field(opts.dot_size, display, apparatus, PixelMapping(width_px, height_px, tuple(display.field)).scale),
         "dot_colour": _colour(opts.dot_colour, "--dot-colour"),
         "background": _colour(opts.background, "--background"),
         "loop": True,
@@ -101,8 +96,8 @@ def _device_px(apparatus, display: Display) -> list[int] | None:
     return [max(1, round(w)), max(1, round(w * display.field[1] / display.field[0]))]
 
 
-def dot_radius_field(text: str | None, display: Display, apparatus=None) -> float:
-    """``--dot-radius`` in field units: a plain number, or degrees with an apparatus.
+def dot_radius_field(text: str | None, display: Display, apparatus=None, px_per_unit: float = 2.0) -> float:
+    """``--dot-size`` in field units: a bare number, pixels of the canvas, or degrees with an apparatus.
 
     Without the option: a dot APPARATUS_DOT_DEG wide with an apparatus (as
     the mp4 backend), else DEFAULT_DOT_RADIUS_FIELD.
@@ -111,24 +106,8 @@ def dot_radius_field(text: str | None, display: Display, apparatus=None) -> floa
         if apparatus is not None:
             return apparatus.deg_to_units(APPARATUS_DOT_DEG, display.field) / 2
         return DEFAULT_DOT_RADIUS_FIELD
-    m = re.fullmatch(r"\s*([0-9]*\.?[0-9]+(?:[eE][-+]?[0-9]+)?)\s*(deg|°)?\s*", str(text))
-    value = float(m.group(1)) if m else math.nan
-    if not (math.isfinite(value) and value > 0):
-        raise SpecError(
-            Diagnostic(f"html: --dot-radius must be a number above 0 (field units) or degrees like 0.1deg, got '{text}'")
-        )
-    if m.group(2) is None:
-        return value
-    if apparatus is None:
-        raise SpecError(
-            Diagnostic(
-                f"html: --dot-radius {text} is in degrees of visual angle, but the spec has no [apparatus] "
-                "(viewing distance and the field's width on the screen)",
-                hint="give the radius in field units, like --dot-radius 1.5",
-            )
-        )
     # The radius is a length seen from the eye: 2*d*tan(deg/2) on the screen.
-    return apparatus.deg_to_units(value, display.field)
+    return parse_length(text).field_units(px_per_unit, apparatus, tuple(display.field))
 
 
 MAX_SIDE_PX = 16384  # browsers refuse larger canvases

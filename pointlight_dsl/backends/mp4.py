@@ -32,6 +32,7 @@ import numpy as np
 from ..diagnostics import Diagnostic, SpecError, did_you_mean
 from ..evaluate import frame_total, iter_visible
 from ..raster import MAX_RADIUS_PX, DiscRenderer, PixelMapping
+from .options import add_colours, add_dot_size, dot_size
 from ..signals import held_back
 
 DEFAULT_SIZE = "640x480"
@@ -74,11 +75,8 @@ def add_arguments(group: argparse._ArgumentGroup) -> None:
     group.add_argument(
         "--size", default=None, metavar="WxH", help=f"frame size in pixels (default: the field's size on the screen from [apparatus] screen_px and screen_width_cm, else {DEFAULT_SIZE})"
     )
-    group.add_argument(
-        "--radius", type=float, default=None, metavar="PX", help=f"dot radius in pixels (default: a {APPARATUS_DOT_DEG:g} deg dot with [apparatus], else {DEFAULT_RADIUS_PX:g})"
-    )
-    group.add_argument("--dot-color", default="white", metavar="COLOUR", help="dot colour: a name or #rrggbb (default white)")
-    group.add_argument("--background", default="black", metavar="COLOUR", help="background colour (default black)")
+    add_dot_size(group, f"a {APPARATUS_DOT_DEG:g} deg wide dot with [apparatus], else {DEFAULT_RADIUS_PX:g}px", old="--radius", old_unit="px")
+    add_colours(group)
     group.add_argument("--lossless", action="store_true", help="lossless H.264 (-qp 0): frames decode to exactly what was drawn; plays in ffmpeg-based players, not in browsers")
     group.add_argument("--codec", default=None, help=f"ffmpeg video encoder (default {DEFAULT_CODEC}; libx264rgb for lossless colour)")
     group.add_argument("--preset", default=DEFAULT_PRESET, help=f"encoder preset (default {DEFAULT_PRESET})")
@@ -334,11 +332,14 @@ def plan(job) -> Plan:
     display = job.display
     apparatus = _apparatus(job)
     width, height = parse_size(getattr(o, "size", None) or _apparatus_size(display, apparatus) or DEFAULT_SIZE)
-    radius = getattr(o, "radius", None)
-    radius = float(radius) if radius is not None else _apparatus_radius(display, apparatus, width, height)
+    size = dot_size(o)
+    if size is None:
+        radius = _apparatus_radius(display, apparatus, width, height)
+    else:
+        radius = size.pixels(PixelMapping(width, height, tuple(display.field)).scale, apparatus, tuple(display.field))
     if not (0 < radius <= MAX_RADIUS_PX) or math.isnan(radius):
-        raise SpecError(Diagnostic(f"--radius must be more than 0 and at most {MAX_RADIUS_PX:g} pixels, got {radius:g}"))
-    dot = parse_colour(getattr(o, "dot_color", "white"), "--dot-color")
+        raise SpecError(Diagnostic(f"--dot-size must be more than 0 and at most {MAX_RADIUS_PX:g} pixels, got {radius:g}px"))
+    dot = parse_colour(getattr(o, "dot_colour", "white"), "--dot-colour")
     bg = parse_colour(getattr(o, "background", "black"), "--background")
     grey = len(set(dot)) == 1 and len(set(bg)) == 1
     lossless = bool(getattr(o, "lossless", False))

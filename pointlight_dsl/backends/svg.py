@@ -34,6 +34,7 @@ from ..diagnostics import Diagnostic, SpecError
 from ..evaluate import iter_visible, sample_times
 from ..ir import Display
 from ..raster import PixelMapping
+from .options import add_dot_size, parse_length
 
 DEFAULT_WIDTH_PX = 640
 DEFAULT_STROKE_PX = 1.25
@@ -61,20 +62,14 @@ def add_arguments(group: argparse._ArgumentGroup) -> None:
     group.add_argument(
         "--size",
         default=None,
-        metavar="W[xH]",
+        metavar="WxH",
         help=f"box in px that the field is fitted into (default {DEFAULT_WIDTH_PX} wide, height from the field's aspect); "
         "the plot adds margins for its title and labels, the animation is exactly this size",
     )
     group.add_argument(
         "--stroke-width", type=float, default=DEFAULT_STROKE_PX, metavar="PX", help="width of the trajectories (default %(default)s)"
     )
-    group.add_argument(
-        "--dot-radius",
-        type=float,
-        default=None,
-        metavar="PX",
-        help=f"radius of the sample marks (default {DEFAULT_MARK_RADIUS_PX}) or, with --animate, of the dots (default {DEFAULT_DOT_RADIUS_PX})",
-    )
+    add_dot_size(group, f"{DEFAULT_MARK_RADIUS_PX}px for the sample marks, {DEFAULT_DOT_RADIUS_PX}px for the dots with --animate", old="--dot-radius", old_unit="px")
     group.add_argument(
         "--sample-marks", action=argparse.BooleanOptionalAction, default=None, help="mark every sample on the plot (default on)"
     )
@@ -98,7 +93,7 @@ def render(job) -> None:
         for name in ("sample_marks", "labels"):
             if getattr(opts, name) is not None:
                 job.warn(f"--{name.replace('_', '-')} has no effect with --animate", kind="no-effect")
-        radius = _positive(opts.dot_radius, DEFAULT_DOT_RADIUS_PX, "--dot-radius")
+        radius = _dot_px(job, mapping, DEFAULT_DOT_RADIUS_PX)
         text = animation(display, mapping, samples, len(t), radius, fidelity=fidelity)
     else:
         text = plot(
@@ -107,7 +102,7 @@ def render(job) -> None:
             samples,
             t,
             stroke_px=_positive(opts.stroke_width, DEFAULT_STROKE_PX, "--stroke-width"),
-            mark_radius_px=_positive(opts.dot_radius, DEFAULT_MARK_RADIUS_PX, "--dot-radius"),
+            mark_radius_px=_dot_px(job, mapping, DEFAULT_MARK_RADIUS_PX),
             marks=opts.sample_marks is not False,
             # Hundreds of names (a limited-lifetime display) hide the plot.
             labels=opts.labels if opts.labels is not None else len(display.dots) <= MAX_LABELLED_DOTS,
@@ -127,6 +122,20 @@ def parse_size(size: str | None, field: tuple[float, float]) -> tuple[int, int]:
     w = int(m.group(1))
     h = int(m.group(2)) if m.group(2) is not None else max(1, round(w * field[1] / field[0]))
     return w, h
+
+
+def _dot_px(job, mapping: PixelMapping, default: float) -> float:
+    """``--dot-size`` in px of the figure (field units scale with the plot; degrees need [apparatus])."""
+    text = getattr(job.options, "dot_size", None)
+    if text is None:
+        return default
+    length = parse_length(text)
+    apparatus = None
+    if length.unit == "deg" and job.source is not None:
+        from ..spec.parser import apparatus_of
+
+        apparatus = apparatus_of(job.source)
+    return length.pixels(mapping.scale, apparatus, tuple(job.display.field))
 
 
 def _positive(value: float | None, default: float, option: str) -> float:

@@ -32,8 +32,12 @@ class DotStim:
     else to the apparatus's ``field_width_cm`` on a calibrated monitor, else
     to fit the window (`placement`).  The apparatus is ``distance_cm`` and
     ``field_width_cm`` if given, else ``apparatus`` (the spec's
-    ``[apparatus]``, an object or a dict with those keys).  ``dot_size_px`` is the diameter;
-    ``color`` and ``color_space`` are PsychoPy's (default white, "rgb").
+    ``[apparatus]``, an object or a dict with those keys).  ``dot_size`` is the
+    dot's RADIUS, as the backends' ``--dot-size``: a number in field units,
+    ``"3px"`` pixels or ``"0.2deg"`` degrees (with an apparatus); default 3px.
+    (``dot_size_px``, a diameter in pixels, still works for one release, with
+    a FutureWarning.)  ``color``/``colour`` and ``color_space`` are PsychoPy's
+    (default white, "rgb").
     Other keyword arguments go to ElementArrayStim.
     """
 
@@ -43,8 +47,10 @@ class DotStim:
         display: Display,
         *,
         units: str | None = None,
-        dot_size_px: float = DEFAULT_DOT_SIZE_PX,
-        color: Any = (1.0, 1.0, 1.0),
+        dot_size: str | float | None = None,
+        dot_size_px: float | None = None,
+        color: Any = None,
+        colour: Any = None,
         color_space: str = "rgb",
         scale_px: float | None = None,
         apparatus: Any = None,
@@ -55,8 +61,10 @@ class DotStim:
     ):
         from psychopy import visual
 
-        if not (dot_size_px > 0):
-            raise ValueError(f"dot_size_px must be positive, got {dot_size_px!r}")
+        diameter_px, length = _dot_size(dot_size, dot_size_px)
+        if color is not None and colour is not None:
+            raise ValueError("give color or colour, not both: they are one option")
+        color = (1.0, 1.0, 1.0) if color is None and colour is None else color if color is not None else colour
         self.win = win
         self.display = display
         self.placement: Placement = place(
@@ -66,7 +74,11 @@ class DotStim:
         frames, n = self.slots.frame_count, self.slots.slot_count
         # All frames in the stimulus's units at once; PsychoPy takes float64.
         self._xys = self.placement.to_units(self.slots.xy.reshape(-1, 2), win).reshape(frames, n, 2)
-        size = self.placement.pixels_to_units(np.array([dot_size_px, dot_size_px]), win)
+        if length is not None:
+            field = tuple(display.field)
+            apparatus_for_deg = _apparatus_object(apparatus, distance_cm, field_width_cm) if length.unit == "deg" else None
+            diameter_px = 2 * length.pixels(self.placement.scale_px, apparatus_for_deg, field, "dot_size")
+        size = self.placement.pixels_to_units(np.array([diameter_px, diameter_px]), win)
         first = 0 if frames else None
         self.stim = visual.ElementArrayStim(
             win,
@@ -121,3 +133,42 @@ class DotStim:
         on = row >= 0
         out[row[on]] = self.placement.to_pixels(self.slots.xy[i, on])
         return out
+
+
+def _dot_size(dot_size: Any, dot_size_px: float | None):
+    """(diameter in px, None) for the default or the deprecated spelling; (None, Length) for dot_size."""
+    from ..backends.options import parse_length
+    from ..diagnostics import SpecError
+
+    if dot_size is not None and dot_size_px is not None:
+        raise ValueError("give dot_size (a radius) or the deprecated dot_size_px (a diameter), not both")
+    if dot_size_px is not None:
+        import warnings
+
+        if not (dot_size_px > 0):
+            raise ValueError(f"dot_size_px must be positive, got {dot_size_px!r}")
+        warnings.warn(
+            f"DotStim(dot_size_px={dot_size_px:g}) is deprecated and goes in the next release: write dot_size='{dot_size_px / 2:g}px' (a radius)",
+            FutureWarning,
+            stacklevel=3,
+        )
+        return float(dot_size_px), None
+    if dot_size is None:
+        return DEFAULT_DOT_SIZE_PX, None
+    try:
+        return None, parse_length(dot_size, "dot_size")
+    except SpecError as e:
+        raise ValueError(e.diagnostics[0].message) from None
+
+
+def _apparatus_object(apparatus: Any, distance_cm: float | None, field_width_cm: float | None):
+    """An object with deg_to_units for a dot size in degrees."""
+    from ..spec.apparatus import Apparatus
+
+    if isinstance(apparatus, dict):
+        apparatus = Apparatus(**{k: v for k, v in apparatus.items() if k in Apparatus.__dataclass_fields__})
+    if distance_cm is not None and field_width_cm is not None:
+        return Apparatus(distance_cm=distance_cm, field_width_cm=field_width_cm)
+    if apparatus is None or not hasattr(apparatus, "deg_to_units"):
+        raise ValueError("dot_size in degrees needs the apparatus (apparatus=, or distance_cm= and field_width_cm=)")
+    return apparatus
