@@ -196,3 +196,21 @@ def test_decks_of_different_time_bases_do_not_make_one_display(pldc, tmp_path):
     (tmp_path / "x.rim.deck").write_text(CIRCLE_DECK)
     r = pldc("import-basic", tmp_path / "x.rim.deck", tmp_path / "x.rim.deck")
     assert r.code == 2 and "a second dot named 'rim'" in r.err
+
+
+def test_a_basic_program_is_recognised_and_the_way_to_a_deck_is_named(pldc, tmp_path):
+    program = tmp_path / "wheel.bas"
+    assert pldc("compile", str(ROOT / "library" / "shum-1981" / "circle.toml"), "-o", str(program), "-q").code == 0
+    run = pldc("import-basic", str(program), "-o", str(tmp_path / "spec.toml"))
+    assert run.code == 2 and "this is a BASIC program, not an input deck" in run.err
+    assert "V; A,B; N1; F,G,H" in run.err and "--backend basic -o NAME.bas writes a deck per dot beside it" in run.err
+    assert not (tmp_path / "spec.toml").exists()
+    # The deck written beside it imports.
+    assert pldc("import-basic", str(tmp_path / "wheel.dot.deck"), "-o", str(tmp_path / "spec.toml")).code == 0
+
+
+def test_a_file_that_is_not_a_deck_says_what_a_deck_is(pldc, tmp_path):
+    other = tmp_path / "notes.txt"
+    other.write_text("# my notes\n1, 2\n")
+    run = pldc("import-basic", str(other), "-o", str(tmp_path / "spec.toml"))
+    assert run.code == 2 and "not an input deck: line 1 is not numbers" in run.err and "NAME.DOT.deck" in run.err

@@ -263,3 +263,49 @@ def test_a_design_file_gives_the_stimuli_and_the_timeline(tmp_path):
     assert [(r["condition"], r["name"], r["speed"], r["design"], r["response"]) for r in rows] == [
         (1, "circle-fast", "fast", "speeds", "j"), (2, "circle-slow", "slow", "speeds", "f")]
     assert [r["stimulus_sha256"] for r in rows] == [web.ir_sha256(ir.from_json(s)) for s in stimuli]
+
+
+# --------------------------------------------------------------------------
+# Offline: jsPsych copied beside the page, or a message on screen when it is missing
+
+
+def test_offline_with_jspsych_copied_a_trial_runs_with_nothing_from_outside_the_folder(tmp_path, capsys):
+    out = tmp_path / "exp"
+    assert main(["jspsych", "--out", str(out), "--jspsych", str(JSPSYCH), "-q"]) == 0
+    assert (out / "jspsych" / "dist" / "index.browser.min.js").read_bytes() == (JSPSYCH / "dist" / "index.browser.min.js").read_bytes()
+    assert 'src="jspsych/dist/index.browser.min.js"' in (out / "index.html").read_text()
+    run = webdriver.run([{"goto": (out / "index.html").as_uri()}, trial_started(0), {"eval": "typeof initJsPsych"}], confine=out)
+    assert run["requests"] == [] and run["outside"] == [] and run["errors"] == []
+    assert run["results"] == ["function"]
+
+
+def test_without_jspsych_the_page_says_so_on_screen(tmp_path):
+    out = tmp_path / "exp"
+    assert main(["jspsych", "--out", str(out), "-q"]) == 0  # the default: jsPsych from the CDN, blocked here
+    text = "(document.getElementById('pointlight-no-jspsych') || {innerText: null}).innerText"
+    run = webdriver.run([{"goto": (out / "index.html").as_uri()}, {"eval": text}], confine=out)
+    assert run["outside"] == [] and all("unpkg.com/jspsych@8" in r for r in run["requests"])
+    shown = run["results"][0]
+    assert shown.startswith("jsPsych did not load") and "npm install jspsych@8" in shown and "--jspsych node_modules/jspsych" in shown
+
+
+@pytest.mark.parametrize(
+    "package, files, words",
+    [
+        (None, (), "no readable package.json: this is not a jsPsych package folder"),
+        ({"name": "jspsych", "version": "7.3.4"}, (), "package.json says jspsych 7.3.4, not jsPsych 8"),
+        ({"name": "jspsych", "version": "8.3.0"}, ("css/jspsych.css",), "jsPsych 8.3.0 here lacks dist/index.browser.min.js"),
+    ],
+)
+def test_a_folder_without_jspsych_8_is_exit_2_naming_what_is_missing(tmp_path, capsys, package, files, words):
+    folder = tmp_path / "js"
+    folder.mkdir()
+    if package is not None:
+        (folder / "package.json").write_text(json.dumps(package))
+    for rel in files:
+        (folder / rel).parent.mkdir(parents=True, exist_ok=True)
+        (folder / rel).write_text("")
+    assert main(["jspsych", "--out", str(tmp_path / "exp"), "--jspsych", str(folder)]) == 2
+    err = capsys.readouterr().err
+    assert words in err and "npm install jspsych@8" in err
+    assert not (tmp_path / "exp").exists()

@@ -197,7 +197,7 @@ def test_frame_fragment_puts_the_dots_where_the_csv_says(tmp_path):
 def test_fill_and_colours(tmp_path):
     spec = next(p for p in LIBRARY_SPECS if p.stem == "three-dots")
     d = compiler.load(spec)
-    path = html_of(spec, tmp_path, "--fill", "--dot-colour", "#ff8000", "--background", "#000040", "--dot-radius", "4")
+    path = html_of(spec, tmp_path, "--fill", "--dot-colour", "#ff8000", "--background", "#000040", "--dot-size", "4")
     png = tmp_path / "fill.png"
     out = webdriver.run([{"goto": path.as_uri() + "#frame=7"}, {"screenshot": str(png), "selector": "body"},
                          {"eval": "[innerWidth, innerHeight, document.getElementById('pointlight-canvas').width]"}],
@@ -313,3 +313,23 @@ def test_keys_step_pause_play_loop_and_full_screen(tmp_path):
     assert r[7] == r[6][:2]  # and it stays where it stopped
     assert r[8] == [0, True, True]
     assert r[9] == [last, True, False]
+
+
+def test_a_hint_says_how_to_play_until_the_first_play_and_never_with_play_or_frame(tmp_path):
+    spec = next(p for p in LIBRARY_SPECS if p.stem == "circle")
+    path = html_of(spec, tmp_path)
+    hint = "(document.getElementById('pointlight-hint') || {textContent: null}).textContent"
+    out = webdriver.run([
+        {"goto": path.as_uri()},
+        {"eval": hint},
+        {"press": "Space"},
+        {"eval": hint},
+        {"press": "Space"},  # paused again: the hint does not come back
+        {"eval": hint},
+        {"goto": path.as_uri() + "#frame=5"},
+        {"eval": hint},
+        {"goto": path.as_uri() + "#play"},
+        {"eval": hint},
+    ])
+    assert out["requests"] == [] and out["errors"] == []
+    assert out["results"] == ["Click or press space to play", None, None, None, None]

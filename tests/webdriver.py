@@ -37,12 +37,15 @@ def require_driver() -> None:
         pytest.skip(f"missing for the web tests: {', '.join(missing)}")
 
 
-def run(steps: list[dict], viewport: tuple[int, int] = (800, 600), timeout_s: float = 600) -> dict:
-    """Results of the steps (see driver.mjs): {"results", "requests", "errors"}."""
+def run(steps: list[dict], viewport: tuple[int, int] = (800, 600), timeout_s: float = 600, confine: Path | None = None) -> dict:
+    """Results of the steps (see driver.mjs): {"results", "requests", "errors"}, and with
+    ``confine`` (a folder) "outside": the file:// requests outside it."""
     from browser import chromium
 
     require_driver()
     job = {"steps": steps, "viewport": {"width": viewport[0], "height": viewport[1]}, "executable": chromium()}
+    if confine is not None:
+        job["confine"] = Path(confine).resolve().as_uri() + "/"
     proc = subprocess.run(
         ["node", str(WEB / "driver.mjs")], input=json.dumps(job), capture_output=True, text=True, timeout=timeout_s, cwd=WEB
     )

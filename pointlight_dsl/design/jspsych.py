@@ -21,14 +21,18 @@ Writes into DIR:
 
 Without SPECs the example plays three displays of the library (when pldc
 runs from a source checkout, where library/ is).  jsPsych itself is loaded
-from ``--jspsych`` (default: the unpkg CDN, jspsych 8.3.0; a local
-``node_modules/jspsych`` works offline).
+from ``--jspsych``: a URL (default: the unpkg CDN, jspsych 8.3.0), or a folder
+holding jsPsych 8 (``npm install jspsych@8`` makes ``node_modules/jspsych``),
+which is checked and copied into ``DIR/jspsych/`` so that the experiment runs
+offline from DIR alone (a relative path that names a folder from DIR, as
+before, is checked and loaded from where it is).  When jsPsych does not load, the page says so in words.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from html import escape
 from pathlib import Path
@@ -55,8 +59,9 @@ def add_arguments(parser: argparse.ArgumentParser, command: str) -> None:
     parser.add_argument(
         "--jspsych",
         default=DEFAULT_JSPSYCH,
-        metavar="BASE",
-        help=f"where the page loads jsPsych from: a URL or a path relative to DIR holding dist/ and css/ (default {DEFAULT_JSPSYCH})",
+        metavar="URL_OR_PATH",
+        help=f"jsPsych 8: a URL the page loads it from (default {DEFAULT_JSPSYCH}), or a folder holding it "
+        "(npm install jspsych@8: node_modules/jspsych), copied into DIR/jspsych for offline use",
     )
     parser.add_argument(
         "--conditions",
@@ -112,8 +117,50 @@ def read_conditions(path: str, names: list[str]) -> list[dict]:
     return data
 
 
+# What the page needs of a jsPsych folder, copied into DIR/jspsych/.
+JSPSYCH_FILES = ("dist/index.browser.min.js", "css/jspsych.css")
+JSPSYCH_COPY = "jspsych"
+
+
+def jspsych_files(path: str) -> dict[str, bytes]:
+    """The files of jsPsych 8 the page needs, read from the folder ``path``; a SpecError names what is missing."""
+    from ..spec.limits import read_regular
+
+    folder = Path(path)
+    where = str(folder)
+    get = "npm install jspsych@8, then give --jspsych node_modules/jspsych"
+    if not folder.is_dir():
+        raise SpecError(Diagnostic("--jspsych: no such folder (a folder holding jsPsych 8, or a URL)", file=where, hint=get))
+    package = folder / "package.json"
+    try:
+        meta = json.loads(read_regular(package, "package.json"))
+    except (SpecError, ValueError):
+        raise SpecError(Diagnostic("--jspsych: no readable package.json: this is not a jsPsych package folder", file=where, hint=get)) from None
+    name, version = meta.get("name"), str(meta.get("version", ""))
+    if name != "jspsych" or not version.startswith("8."):
+        raise SpecError(Diagnostic(f"--jspsych: package.json says {name} {version or '(no version)'}, not jsPsych 8", file=where, hint=get))
+    missing = [rel for rel in JSPSYCH_FILES if not (folder / rel).is_file()]
+    if missing:
+        raise SpecError(Diagnostic(f"--jspsych: jsPsych {version} here lacks {', '.join(missing)}", file=where, hint=get))
+    return {f"{JSPSYCH_COPY}/{rel}": read_regular(folder / rel, "jsPsych") for rel in JSPSYCH_FILES}
+
+
+def _is_url(text: str) -> bool:
+    return "://" in text or text.startswith("//")
+
+
+NO_JSPSYCH = (
+    "<div id='pointlight-no-jspsych' style='max-width:40em;margin:3em auto;font:16px sans-serif;color:#ddd'>"
+    "<p><b>jsPsych did not load</b>, so the experiment cannot run.</p>"
+    "<p>This page loads it from <code>BASE</code>. Offline, install it with <code>npm install jspsych@8</code> "
+    "and write the page again with <code>pldc jspsych --out DIR --jspsych node_modules/jspsych</code>, "
+    "which copies it beside the page.</p></div>"
+)
+
+
 def example_page(jspsych_base: str, names: list[str], with_conditions: bool = False) -> str:
     base = escape(jspsych_base.rstrip("/"), quote=True)
+    missing = json.dumps(NO_JSPSYCH.replace("BASE", base)).replace("</", "<\\/")
     listed = ", ".join(escape(n) for n in names)
     if with_conditions:
         scripts = '<script src="stimuli.js"></script>\n<script src="conditions.js"></script>'
@@ -164,6 +211,11 @@ const timeline = [{
 <body>
 <!-- {comment} -->
 <script>
+if (typeof initJsPsych === "undefined") {{
+  // Said on screen, in words: the console is where nobody looks.
+  document.body.innerHTML = {missing};
+  throw new Error("jsPsych did not load from {base}");
+}}
 const jsPsych = initJsPsych({{
   on_finish: function () {{
     document.body.innerHTML = "<pre id='pointlight-data'></pre>";
@@ -214,15 +266,24 @@ def run(args: argparse.Namespace, command: str) -> int:
     if out.exists() and not out.is_dir():
         raise SpecError(Diagnostic("--out must be a folder", file=str(out)))
     conditions = read_conditions(args.conditions, names) if args.conditions else (design_rows or None)
-    files = {
+    base, copied = args.jspsych, {}
+    if not _is_url(base):
+        beside = Path(os.path.normpath(out / base))  # lexically: DIR may not exist yet
+        if not Path(base).is_absolute() and beside.is_dir():
+            jspsych_files(str(beside))  # a folder beside DIR, as the page reaches it: checked, not copied
+        else:
+            copied, base = jspsych_files(base), JSPSYCH_COPY
+    files: dict[str, str | bytes] = {
         "plugin-pointlight.js": plugin_source(),
         "stimuli.js": stimuli_source(irs),
-        "index.html": example_page(args.jspsych, names, with_conditions=conditions is not None),
+        "index.html": example_page(base, names, with_conditions=conditions is not None),
+        **copied,
     }
     if conditions is not None:
         files["conditions.js"] = conditions_source(conditions)
     with Outputs(out / FILES[0]) as outputs:
         for name, text in files.items():
+            (out / name).parent.mkdir(parents=True, exist_ok=True)
             with outputs.open(out / name) as f:
-                f.write(text.encode("utf-8"))
+                f.write(text if isinstance(text, bytes) else text.encode("utf-8"))
     return 0

@@ -32,7 +32,7 @@ from pathlib import Path
 import tomli_w
 
 from .._version import __version__
-from ..diagnostics import Diagnostic, SpecError
+from ..diagnostics import Diagnostic, SpecError, short
 from ..spec.limits import read_regular
 from ..output import Outputs
 
@@ -124,6 +124,7 @@ def _read_deck(data: bytes | str, file: str) -> _Deck:
     if lines[-1] == "":
         lines.pop()  # the break that ends the last line starts no new one
     answers = [_Answer(n, [v.strip() for v in line.split(",")]) for n, line in enumerate(lines, 1) if line.strip()]
+    _refuse_what_is_not_a_deck(lines, file)
     reader = _Reader(answers, file, len(lines))
 
     (v,) = reader.take(1, "FUNDAMENTAL FREQUENCY (V)", positive=True)
@@ -151,6 +152,42 @@ def _read_deck(data: bytes | str, file: str) -> _Deck:
         "dot": [dot],
     }
     return _Deck(file, doc, v_line, m_line)
+
+
+# A line of a BASIC program: a line number, then a statement.
+_PROGRAM_LINE = re.compile(r"^\s*\d+\s*[A-Za-z]")
+_DECK_LINE = re.compile(r"^[\s0-9.,+\-eEdD!#]*$")
+DECK_SHAPE = "the answers to the listing's prompts, one a line: V; A,B; N1; F,G,H...; N2; P,Q,R...; M"
+HOW_TO_GET_A_DECK = "pldc compile SPEC --backend basic -o NAME.bas writes a deck per dot beside it, NAME.DOT.deck"
+
+
+def _refuse_what_is_not_a_deck(lines: list[str], file: str) -> None:
+    """A BASIC program, or any text that is not numbers and commas, is said to be what it is."""
+    shown = [(n, line) for n, line in enumerate(lines, 1) if line.strip()]
+    if not shown:
+        return  # the reader says where the deck ends
+    program = [n for n, line in shown[:20] if _PROGRAM_LINE.match(line) and not _DECK_LINE.match(line)]
+    if len(program) >= min(2, len(shown)):
+        n = program[0]
+        raise SpecError(
+            Diagnostic(
+                f"this is a BASIC program, not an input deck (a deck holds {DECK_SHAPE})",
+                file=file,
+                line=n,
+                hint=HOW_TO_GET_A_DECK,
+            )
+        )
+    # A deck starts with V: text there is some other file (a typo further on is the reader's to name).
+    n, line = shown[0]
+    if not _DECK_LINE.match(line) and not re.match(r"^\s*[+-]?[0-9.]", line):
+        raise SpecError(
+            Diagnostic(
+                f"not an input deck: line {n} is not numbers ({short(line.strip(), 30)}); a deck holds {DECK_SHAPE}",
+                file=file,
+                line=n,
+                hint=HOW_TO_GET_A_DECK,
+            )
+        )
 
 
 def names_from_path(file: str) -> tuple[str, str | None]:

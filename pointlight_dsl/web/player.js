@@ -4,7 +4,8 @@
  * <script id="pointlight-options">, draws on the page's canvas.  Keys:
  * space plays/pauses, arrows step a frame (pausing), f full screen,
  * l toggles looping.  URL fragment: #frame=K opens paused on frame K,
- * #play starts at once; otherwise frame 0 waits for space or a click.
+ * #play starts at once; otherwise frame 0 waits for space or a click, and
+ * a one-line hint (#pointlight-hint) says so until the first play.
  * window.pointlightPlayer is the running player (tests and the console).
  */
 (function () {
@@ -82,7 +83,19 @@
     state.raf = requestAnimationFrame(onFrame);
   }
 
+  let hint = null;
+
+  function showHint() {
+    // Fixed over the page, so that it moves nothing (the canvas keeps its place and size).
+    hint = document.createElement("div");
+    hint.id = "pointlight-hint";
+    hint.textContent = "Click or press space to play";
+    hint.setAttribute("style", "position:fixed;left:0;right:0;bottom:12px;text-align:center;color:#888;font:13px sans-serif;pointer-events:none");
+    document.body.appendChild(hint);
+  }
+
   function play() {
+    if (hint !== null) { hint.remove(); hint = null; }
     if (!state.paused) return;
     if (!state.loop && state.frame >= frames - 1) state.frame = 0;
     state.paused = false;
@@ -163,5 +176,7 @@
     stats: function () { return state.clock.stats(); },
   };
   layout();
+  // Not with #play, nor with #frame=K: that page is looked at (or screenshot) as it is.
+  if (!/^(play|frame=-?\d+)$/.test(decodeURIComponent(location.hash.replace(/^#/, "")))) showHint();
   fromFragment();
 })();

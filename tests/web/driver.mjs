@@ -10,6 +10,8 @@
 //
 // The network is off (the context is offline) and every http(s) request is
 // aborted and reported in "requests", so a page that needs the network fails.
+// With "confine": a file:// URL prefix, every file:// request outside it is
+// reported in "outside".
 import { chromium } from "playwright-core";
 
 const input = await new Promise((resolve) => {
@@ -36,6 +38,14 @@ try {
     return route.abort();
   });
   const page = await context.newPage();
+  if (job.confine) {
+    // Every file the page asks for outside this folder (file:// is not routed: recorded).
+    out.outside = [];
+    page.on("request", (r) => {
+      const url = r.url();
+      if (url.startsWith("file:") && !url.startsWith(job.confine)) out.outside.push(url);
+    });
+  }
   page.on("pageerror", (e) => out.errors.push(String(e)));
   page.on("console", (m) => { if (m.type() === "error") out.errors.push(m.text()); });
   for (const step of job.steps) {
