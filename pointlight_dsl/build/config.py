@@ -24,6 +24,7 @@ manifest records, so a changed configuration rebuilds exactly what it touches.
 
 from __future__ import annotations
 
+import argparse
 import json
 import re
 from dataclasses import dataclass, field
@@ -44,8 +45,8 @@ def _option_schema(name: str) -> dict[str, Any]:
     props: dict[str, Any] = {}
     for action in backends.options_parser(name)._actions:
         longs = [s for s in action.option_strings if s.startswith("--")]
-        if not longs or action.dest == "help":
-            continue
+        if not longs or action.dest == "help" or action.help == argparse.SUPPRESS:
+            continue  # a deprecated spelling is for command lines written before; a new file uses the new one
         if action.nargs == 0:
             entry: dict[str, Any] = {"type": "boolean"}
         elif action.choices is not None:
