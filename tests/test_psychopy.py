@@ -450,3 +450,18 @@ def test_units_that_need_a_monitor_say_so(win):
     with pytest.warns(UserWarning, match="does not know its width in cm: the field fits the window"):
         placed = place(win, display, "pix", field_width_cm=30)
     assert placed.scale_px == 2.0  # 640 x 480 fits 320 x 240 twice
+
+
+def test_dot_size_is_a_radius_with_a_unit_and_the_old_diameter_warns(win):
+    display = compiler.load(LIBRARY / "shum-1981" / "circle.toml")
+    new = DotStim(win, display, dot_size="3px", units="pix")
+    with pytest.warns(FutureWarning, match=r"dot_size='3px'"):
+        old = DotStim(win, display, dot_size_px=6, units="pix")
+    assert np.array_equal(new.stim.sizes, old.stim.sizes) and np.allclose(new.stim.sizes, 6)
+    # A bare number is field units: the stimulus's pixels per field unit times two for the diameter.
+    field = DotStim(win, display, dot_size=2, units="pix")
+    assert np.allclose(field.stim.sizes, 4 * field.placement.scale_px)
+    with pytest.raises(ValueError, match="dot_size must be a length above 0"):
+        DotStim(win, display, dot_size="3pt")
+    with pytest.raises(ValueError, match="one option"):
+        DotStim(win, display, dot_colour="red", color="blue")

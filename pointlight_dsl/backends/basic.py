@@ -164,6 +164,7 @@ def _render_appendix(job, spec_path: str) -> None:
                         file=spec_path,
                         pointer=f"/dot/{index}/{axis}",
                         hint="use --dialect gwbasic or --dialect bwbasic, which size DIM to fit",
+                        fix="--dialect bwbasic",
                     )
                 )
     check_single(display, spec_path)
@@ -413,6 +414,7 @@ def _check_memory(text: str, dots: int, components: int, per_dot_arrays: int, sp
                 f"{components} components an axis, more than GW-BASIC's 64 KB",
                 file=spec_path,
                 hint="use --dialect bwbasic, which has no such limit",
+                fix="--dialect bwbasic",
             )
         )
 

@@ -135,3 +135,11 @@ def renamed_options(backend: str, recorded: dict) -> dict:
             value = f"{length.value:g}{length.unit or unit}"
         out.setdefault(new, value)
     return out
+
+
+DOT_SHAPES = ("disc", "gaussian", "square")
+
+
+def add_dot_shape(group, default: str = "disc") -> None:
+    """``--dot-shape disc|gaussian|square`` (the spec's appearance.shape), for a backend that draws every shape."""
+    group.add_argument("--dot-shape", choices=DOT_SHAPES, default=None, help=f"dot shape (default: the spec's, else {default})")

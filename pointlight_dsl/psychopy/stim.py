@@ -36,8 +36,8 @@ class DotStim:
     dot's RADIUS, as the backends' ``--dot-size``: a number in field units,
     ``"3px"`` pixels or ``"0.2deg"`` degrees (with an apparatus); default 3px.
     (``dot_size_px``, a diameter in pixels, still works for one release, with
-    a FutureWarning.)  ``color``/``colour`` and ``color_space`` are PsychoPy's
-    (default white, "rgb").
+    a FutureWarning.)  ``dot_colour`` (or ``dot_color``, or PsychoPy's own
+    ``color``/``colour``) in ``color_space`` (default white, "rgb").
     Other keyword arguments go to ElementArrayStim.
     """
 
@@ -49,6 +49,8 @@ class DotStim:
         units: str | None = None,
         dot_size: str | float | None = None,
         dot_size_px: float | None = None,
+        dot_colour: Any = None,
+        dot_color: Any = None,
         color: Any = None,
         colour: Any = None,
         color_space: str = "rgb",
@@ -62,9 +64,10 @@ class DotStim:
         from psychopy import visual
 
         diameter_px, length = _dot_size(dot_size, dot_size_px)
-        if color is not None and colour is not None:
-            raise ValueError("give color or colour, not both: they are one option")
-        color = (1.0, 1.0, 1.0) if color is None and colour is None else color if color is not None else colour
+        given = [c for c in (dot_colour, dot_color, color, colour) if c is not None]
+        if len(given) > 1:
+            raise ValueError("give one of dot_colour, dot_color, color, colour: they are one option")
+        color = given[0] if given else (1.0, 1.0, 1.0)
         self.win = win
         self.display = display
         self.placement: Placement = place(
