@@ -160,7 +160,7 @@ def _compile(path: str, args: argparse.Namespace, show_warnings: bool = True):
 # The backend an output file's suffix asks for, when --backend is left out.
 SUFFIX_BACKENDS = {".csv": "csv", ".svg": "svg", ".mp4": "mp4", ".html": "html", ".bas": "basic", ".pas": "pascal", ".tfs": "terak", ".fb": "terak"}
 # Suffixes no backend writes, which a reader would open as something else.
-FOREIGN_SUFFIXES = (".png", ".jpg", ".jpeg", ".gif", ".webp", ".bmp", ".tif", ".tiff", ".pdf", ".webm", ".mov", ".avi", ".mkv", ".json", ".toml")
+FOREIGN_SUFFIXES = (".png", ".jpg", ".jpeg", ".gif", ".webp", ".bmp", ".tif", ".tiff", ".pdf", ".webm", ".mov", ".avi", ".mkv")
 
 
 def backend_for_output(backend: str | None, output: str | None, file: str) -> str:

@@ -41,10 +41,10 @@ class Diagnostic:
         if self.pointer is not None:
             place += f":{self.pointer or '/'}"
         who = f" [{', '.join(self.backends)}]" if self.backends else ""
-        text = f"{place}: {self.severity}{who}: {self.message}"
-        if self.hint:
-            text += f"; {self.hint}"
-        return clip(text)
+        head = f"{place}: {self.severity}{who}: "
+        body = self.message + (f"; {self.hint}" if self.hint else "")
+        # The place is never cut (a long path is the path); what is said is, to fit the line.
+        return head + clip(body, max(MAX_LINE - len(head), MIN_BODY))
 
     def in_file(self, file: str | None) -> "Diagnostic":
         from dataclasses import replace
@@ -72,6 +72,7 @@ class SpecError(Exception):
 
 # A diagnostic is read on a terminal: beyond this, its middle is cut with a count.
 MAX_LINE = 300
+MIN_BODY = 200  # what is said keeps this much however long the file's path
 WARNING_MODES = ("kind", "all")
 
 
@@ -85,7 +86,7 @@ def clip(text: str, limit: int = MAX_LINE) -> str:
         note = f" [... {cut:,} characters cut ...] "
         cut = len(text) - (limit - len(note))
     keep = limit - len(note)
-    head = keep // 2
+    head = keep * 2 // 3
     return text[:head] + note + text[len(text) - (keep - head) :]
 
 

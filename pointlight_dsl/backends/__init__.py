@@ -170,7 +170,10 @@ def render(job: Job, backend: str) -> list[Path]:
         # A backend's complaint is about this spec unless it names another file.
         # Named by the backend when about the spec (a file it cannot write is not the backend's).
         spec = getattr(job.source, "path", None)
-        e.diagnostics = [replace(d, backends=(backend,)) if not d.backends and d.file in (None, spec) else d for d in e.diagnostics]
+        target = None if job.outputs.primary is None else str(job.outputs.primary)
+        e.diagnostics = [
+            replace(d, backends=(backend,)) if not d.backends and d.file in (None, spec) and d.file != target else d for d in e.diagnostics
+        ]
         raise e.in_file(spec)
     except BaseException:
         job.outputs.discard()
