@@ -321,3 +321,14 @@ def test_a_suffix_that_contradicts_or_names_nothing_is_exit_2(capsys, tmp_path, 
     code, out, err = run(capsys, "compile", WARNED, *argv)
     assert code == 2 and all(w in err for w in words), err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_folder_that_omits_every_backend_is_not_missing_for_verify(tmp_path):
+    lib = tmp_path / "lib"
+    for folder in ("a", "b"):
+        (lib / folder).mkdir(parents=True)
+        (lib / folder / "one.toml").write_text(SPEC.format(name="one"))
+    (lib / config.CONFIG_NAME).write_text('pldc_build = 1\nbackends = ["csv"]\n\n[[folder]]\nmatch = "b"\nomit = ["csv"]\n')
+    report = build.build(lib, tmp_path / "out", progress=False, jobs=1)
+    assert report.built == ["a/one.csv"]
+    assert build.verify(tmp_path / "out", progress=False).problems == []

@@ -79,10 +79,13 @@ def verify(
                     report.problems.append(f"{path}: error: missing or does not match the manifest")
         built_specs = {e["spec"] for e in entries}
         if root.is_dir():
+            from .config import load as load_config
+
             inputs, errors, _ = design_build.library_inputs(root, discover(root, exclude=[outdir]))
             report.problems.extend(str(d) for d in errors)
+            config = load_config(root)
             for item in inputs:
-                if item.rel not in built_specs:
+                if item.rel not in built_specs and config.backends_for(item.rel, None):  # a spec its folder builds with nothing is not missing
                     report.problems.append(f"{root / item.rel}: error: spec not built (not in {outdir / MANIFEST_NAME})")
         tasks = _rebuild_tasks(entries, root, report)
         results: list[Result] = []
