@@ -107,3 +107,12 @@ def test_a_bad_length_says_what_a_length_is(capsys, tmp_path, bad):
     assert cli.main(["compile", str(CIRCLE), "-o", str(tmp_path / "c.svg"), f"--dot-size={bad}"]) == 2
     err = capsys.readouterr().err
     assert "--dot-size must be a length above 0" in err and "3px" in err and "0.2deg" in err
+
+
+def test_terak_replay_says_frame_size_the_same_way():
+    from pointlight_dsl.historical import terak_replay
+
+    parser = argparse.ArgumentParser()
+    terak_replay.add_arguments(parser, "terak-replay")
+    (size,) = [a for a in parser._actions if "--size" in a.option_strings]
+    assert size.metavar == "WxH" and "terak-replay" in _table_row("frame size")

@@ -119,3 +119,14 @@ def test_bad_inputs(tmp_path, streams, pldc):
     assert not any((tmp_path / "out").glob("*.png"))
     run = pldc("terak-replay", tmp_path / "missing.fb", "-o", tmp_path / "out")
     assert run.code == 2 and "missing.fb: error: cannot read" in run.err
+
+
+def test_size_says_the_scale_in_pixels(pldc, tmp_path):
+    spec = tmp_path / "c.toml"
+    spec.write_text('pointlight = 1\n[display]\nname = "c"\nsamples_per_cycle = 4\ncycles = 1\n[[dot]]\nmotion = "circle(r=40)"\n')
+    assert pldc("compile", spec, "-o", tmp_path / "c.tfs", "-q").code == 0
+    assert pldc("terak-replay", tmp_path / "c.tfs", "-o", tmp_path / "a", "--size", "640x480").code == 0
+    assert pldc("terak-replay", tmp_path / "c.tfs", "-o", tmp_path / "b", "--scale", "2").code == 0
+    assert [p.read_bytes() for p in sorted((tmp_path / "a").iterdir())] == [p.read_bytes() for p in sorted((tmp_path / "b").iterdir())]
+    run = pldc("terak-replay", tmp_path / "c.tfs", "-o", tmp_path / "d", "--size", "600x480")
+    assert run.code == 2 and "320x240, 640x480" in run.err and not (tmp_path / "d").exists()

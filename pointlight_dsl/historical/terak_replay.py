@@ -348,21 +348,39 @@ def add_arguments(parser, command: str) -> None:
     parser.add_argument("-o", "--output", required=True, metavar="OUT", help="folder for PNG frames, or FILE.mp4")
     parser.add_argument("--format", choices=sorted(terak.ENCODINGS), default=None,
                         help="the stream's encoding, if its suffix does not say")
-    parser.add_argument("--scale", type=int, default=1, metavar="N",
-                        help="enlarge each pixel to N x N (1-8, default 1)")
+    parser.add_argument("--size", default=None, metavar="WxH",
+                        help=f"frame size in pixels, a whole multiple of the Terak's {W}x{H} (up to 8 times; default {W}x{H})")
+    parser.add_argument("--scale", type=int, default=None, metavar="N",
+                        help="enlarge each pixel to N x N (1-8, default 1); --size says the same in pixels")
 
 
 def run(args, command: str) -> int:
     """Replay ``args.stream`` into ``args.output``; returns the exit status."""
-    if not 1 <= args.scale <= 8:
-        raise SpecError(f"--scale must be 1 to 8, got {args.scale}")
+    scale = _scale_of(args.size, args.scale)
     stream = open_stream(args.stream, args.format)
     out = Path(args.output)
     if out.suffix.lower() == ".mp4":
-        write_mp4(stream, out, args.scale)
+        write_mp4(stream, out, scale)
     else:
         if out.exists() and not out.is_dir():
             raise SpecError(Diagnostic("exists and is not a folder (PNG frames go into a folder; "
                                        "name it .mp4 for a video)", file=str(out)))
-        write_pngs(stream, out, args.scale)
+        write_pngs(stream, out, scale)
     return 0
+
+
+def _scale_of(size: str | None, scale: int | None) -> int:
+    """The pixel scale from ``--size WxH`` (a whole multiple of the screen) or ``--scale N``."""
+    sizes = ", ".join(f"{W * k}x{H * k}" for k in range(1, 5))
+    if size is None:
+        scale = 1 if scale is None else scale
+        if not 1 <= scale <= 8:
+            raise SpecError(Diagnostic(f"--scale must be 1 to 8, got {scale}", file="pldc terak-replay"))
+        return scale
+    m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", size)
+    k = int(m.group(1)) // W if m else 0
+    if not m or not 1 <= k <= 8 or (int(m.group(1)), int(m.group(2))) != (W * k, H * k):
+        raise SpecError(Diagnostic(f"--size {size}: the replay is the Terak's {W}x{H} screen enlarged a whole number of times ({sizes}, ... up to {W * 8}x{H * 8})", file="pldc terak-replay"))
+    if scale is not None and scale != k:
+        raise SpecError(Diagnostic(f"--size {size} is --scale {k}, not --scale {scale}: give one of the two", file="pldc terak-replay"))
+    return k
