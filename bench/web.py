@@ -47,7 +47,7 @@ def grid(harmonics: int) -> ir.Display:
 
 
 def write_html(display: ir.Display, path: Path) -> Path:
-    opts = backends.default_options("html", dot_radius="1")
+    opts = backends.default_options("html", dot_size="1")
     backends.render(backends.Job(display, Outputs(path), opts, quiet=True), "html")
     return path
 
