@@ -203,7 +203,7 @@ def test_a_basic_program_is_recognised_and_the_way_to_a_deck_is_named(pldc, tmp_
     assert pldc("compile", str(ROOT / "library" / "shum-1981" / "circle.toml"), "-o", str(program), "-q").code == 0
     run = pldc("import-basic", str(program), "-o", str(tmp_path / "spec.toml"))
     assert run.code == 2 and "this is a BASIC program, not an input deck" in run.err
-    assert "V; A,B; N1; F,G,H" in run.err and "--backend basic -o NAME.bas writes a deck per dot beside it" in run.err
+    assert "V; A,B; N1; F,G,H" in run.err and "--backend basic -o NAME.bas writes the decks beside it" in run.err
     assert not (tmp_path / "spec.toml").exists()
     # The deck written beside it imports.
     assert pldc("import-basic", str(tmp_path / "wheel.dot.deck"), "-o", str(tmp_path / "spec.toml")).code == 0

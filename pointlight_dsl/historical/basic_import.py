@@ -157,8 +157,8 @@ def _read_deck(data: bytes | str, file: str) -> _Deck:
 # A line of a BASIC program: a line number, then a statement.
 _PROGRAM_LINE = re.compile(r"^\s*\d+\s*[A-Za-z]")
 _DECK_LINE = re.compile(r"^[\s0-9.,+\-eEdD!#]*$")
-DECK_SHAPE = "the answers to the listing's prompts, one a line: V; A,B; N1; F,G,H...; N2; P,Q,R...; M"
-HOW_TO_GET_A_DECK = "pldc compile SPEC --backend basic -o NAME.bas writes a deck per dot beside it, NAME.DOT.deck"
+DECK_SHAPE = "V; A,B; N1; F,G,H...; N2; P,Q,R...; M, one a line"
+HOW_TO_GET_A_DECK = "pldc compile SPEC --backend basic -o NAME.bas writes the decks beside it (NAME.DOT.deck)"
 
 
 def _refuse_what_is_not_a_deck(lines: list[str], file: str) -> None:
@@ -171,7 +171,7 @@ def _refuse_what_is_not_a_deck(lines: list[str], file: str) -> None:
         n = program[0]
         raise SpecError(
             Diagnostic(
-                f"this is a BASIC program, not an input deck (a deck holds {DECK_SHAPE})",
+                f"this is a BASIC program, not an input deck ({DECK_SHAPE})",
                 file=file,
                 line=n,
                 hint=HOW_TO_GET_A_DECK,
@@ -182,7 +182,7 @@ def _refuse_what_is_not_a_deck(lines: list[str], file: str) -> None:
     if not _DECK_LINE.match(line) and not re.match(r"^\s*[+-]?[0-9.]", line):
         raise SpecError(
             Diagnostic(
-                f"not an input deck: line {n} is not numbers ({short(line.strip(), 30)}); a deck holds {DECK_SHAPE}",
+                f"not an input deck: line {n} is not numbers ({short(line.strip(), 30)}); a deck is {DECK_SHAPE}",
                 file=file,
                 line=n,
                 hint=HOW_TO_GET_A_DECK,
