@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from types import ModuleType
 from typing import TYPE_CHECKING, Callable
@@ -102,7 +102,15 @@ def parse_options(name: str, argv: list[str]) -> argparse.Namespace:
 def default_options(name: str, **overrides) -> argparse.Namespace:
     """The backend's options with their defaults, updated by ``overrides``."""
     opts = options_parser(name).parse_args([])
-    for key, value in overrides.items():
+    from .options import renamed_options
+
+    renamed = renamed_options(name, overrides)
+    if set(renamed) != set(overrides):
+        import warnings
+
+        old = sorted(set(overrides) - set(renamed))
+        warnings.warn(f"backend '{name}' option {', '.join(old)} is deprecated and goes in the next release: use {', '.join(sorted(set(renamed) - set(overrides)))}", FutureWarning, stacklevel=2)
+    for key, value in renamed.items():
         if not hasattr(opts, key):
             raise SpecError(
                 Diagnostic(
@@ -125,14 +133,17 @@ class Job:
     quiet: bool = False
     warnings: list[Diagnostic] = field(default_factory=list)
     on_warning: Callable[[Diagnostic], None] | None = None
+    backend: str | None = None  # set by render: every warning names it
 
-    def warn(self, message: str, pointer: str | None = None, hint: str | None = None) -> None:
+    def warn(self, message: str, pointer: str | None = None, hint: str | None = None, kind: str | None = None) -> None:
         d = Diagnostic(
             message,
             file=getattr(self.source, "path", None),
             pointer=pointer,
             hint=hint,
             severity="warning",
+            backends=(self.backend,) if self.backend else (),
+            kind=kind,
         )
         self.warnings.append(d)
         if self.on_warning is not None:
@@ -148,6 +159,7 @@ def render(job: Job, backend: str) -> list[Path]:
     Returns the files written (none for standard output).
     """
     module = get(backend).load()
+    job.backend = backend
     try:
         from .estimate import check
 
@@ -156,7 +168,13 @@ def render(job: Job, backend: str) -> list[Path]:
     except SpecError as e:
         job.outputs.discard()
         # A backend's complaint is about this spec unless it names another file.
-        raise e.in_file(getattr(job.source, "path", None))
+        # Named by the backend when about the spec (a file it cannot write is not the backend's).
+        spec = getattr(job.source, "path", None)
+        target = None if job.outputs.primary is None else str(job.outputs.primary)
+        e.diagnostics = [
+            replace(d, backends=(backend,)) if not d.backends and d.file in (None, spec) and d.file != target else d for d in e.diagnostics
+        ]
+        raise e.in_file(spec)
     except BaseException:
         job.outputs.discard()
         raise

@@ -123,12 +123,14 @@ def render(job) -> None:
             "FOR I=0 TO M STEP 1/V runs up to and including t = M when STEP lands on it",
             pointer="/display/endpoint",
             hint="use --dialect bwbasic, which counts exactly the frames of the time base",
+            kind="endpoint",
         )
     if dialect == "bwbasic" and options.fidelity == "appendix":
         job.warn(
             "--fidelity appendix does not apply to --dialect bwbasic: its program computes in float64 "
             "(with the appendix's pi = 3.1416) and counts the design's N frames",
             hint="use --dialect gwbasic for the appendix's single precision and STEP accumulation",
+            kind="fidelity-ignored",
         )
     if dialect == "appendix":
         _render_appendix(job, spec_path)
@@ -162,6 +164,7 @@ def _render_appendix(job, spec_path: str) -> None:
                         file=spec_path,
                         pointer=f"/dot/{index}/{axis}",
                         hint="use --dialect gwbasic or --dialect bwbasic, which size DIM to fit",
+                        fix="--dialect bwbasic",
                     )
                 )
     check_single(display, spec_path)
@@ -186,11 +189,12 @@ def _refuse_motion_the_listing_lacks(display: Display, spec_path: str) -> None:
         for key, what in lacks:
             raise SpecError(
                 Diagnostic(
-                    f"dot '{dot.name}' has {what}, which the appendix listing cannot express "
-                    f"(it plots every point of a fixed centre plus sinusoids)",
+                    f"dot '{dot.name}' has {what}, which the appendix listing cannot express",
                     file=spec_path,
                     pointer=f"/dot/{index}/{key}",
-                    hint="use --dialect gwbasic or --dialect bwbasic, which implement drift and visibility windows",
+                    hint="it plots every point of a fixed centre plus sinusoids; use --dialect gwbasic or --dialect bwbasic, which implement drift and visibility windows",
+                    kind="appendix-cannot-express",
+                    fix="--dialect bwbasic",
                 )
             )
 
@@ -410,6 +414,7 @@ def _check_memory(text: str, dots: int, components: int, per_dot_arrays: int, sp
                 f"{components} components an axis, more than GW-BASIC's 64 KB",
                 file=spec_path,
                 hint="use --dialect bwbasic, which has no such limit",
+                fix="--dialect bwbasic",
             )
         )
 

@@ -32,8 +32,9 @@ import numpy as np
 from ..diagnostics import Diagnostic, SpecError, did_you_mean
 from ..evaluate import frame_total, iter_visible
 from ..raster import MAX_RADIUS_PX, DiscRenderer, PixelMapping
+from .options import add_colours, add_dot_shape, add_dot_size, add_luminances, dot_size
 from ..signals import held_back
-from .shapes import SHAPES, Looks, ShapeRenderer, looks, uses_appearance
+from .shapes import Looks, ShapeRenderer, looks, uses_appearance
 
 DEFAULT_SIZE = "640x480"
 DEFAULT_RADIUS_PX = 3.0
@@ -75,14 +76,10 @@ def add_arguments(group: argparse._ArgumentGroup) -> None:
     group.add_argument(
         "--size", default=None, metavar="WxH", help=f"frame size in pixels (default: the field's size on the screen from [apparatus] screen_px and screen_width_cm, else {DEFAULT_SIZE})"
     )
-    group.add_argument(
-        "--radius", type=float, default=None, metavar="PX", help=f"dot radius in pixels (default: a {APPARATUS_DOT_DEG:g} deg dot with [apparatus], else {DEFAULT_RADIUS_PX:g})"
-    )
-    group.add_argument("--dot-color", "--dot-colour", dest="dot_color", default=None, metavar="COLOUR", help="dot colour: a name or #rrggbb (default: the spec's [appearance], else white)")
-    group.add_argument("--background", default=None, metavar="COLOUR", help="background colour (default: the spec's [appearance], else black)")
-    group.add_argument("--dot-shape", default=None, choices=SHAPES, help="disc, gaussian or square (default: the spec's [appearance], else disc)")
-    group.add_argument("--luminance", type=float, default=None, metavar="CD_M2", help="the dots' (peak) luminance in cd/m2, through the spec's monitor model")
-    group.add_argument("--background-luminance", type=float, default=None, metavar="CD_M2", help="the background's luminance in cd/m2, through the spec's monitor model")
+    add_dot_size(group, f"a {APPARATUS_DOT_DEG:g} deg wide dot with [apparatus], else {DEFAULT_RADIUS_PX:g}px", old="--radius", old_unit="px")
+    add_colours(group, None, None)
+    add_dot_shape(group)
+    add_luminances(group)
     group.add_argument("--lossless", action="store_true", help="lossless H.264 (-qp 0): frames decode to exactly what was drawn; plays in ffmpeg-based players, not in browsers")
     group.add_argument("--codec", default=None, help=f"ffmpeg video encoder (default {DEFAULT_CODEC}; libx264rgb for lossless colour)")
     group.add_argument("--preset", default=DEFAULT_PRESET, help=f"encoder preset (default {DEFAULT_PRESET})")
@@ -340,16 +337,19 @@ def plan(job) -> Plan:
     display = job.display
     apparatus = _apparatus(job)
     width, height = parse_size(getattr(o, "size", None) or _apparatus_size(display, apparatus) or DEFAULT_SIZE)
-    given_radius = getattr(o, "radius", None)
-    radius = float(given_radius) if given_radius is not None else _apparatus_radius(display, apparatus, width, height)
+    size = dot_size(o)
+    if size is None:
+        radius = _apparatus_radius(display, apparatus, width, height)
+    else:
+        radius = size.pixels(PixelMapping(width, height, tuple(display.field)).scale, apparatus, tuple(display.field))
     if not (0 < radius <= MAX_RADIUS_PX) or math.isnan(radius):
-        raise SpecError(Diagnostic(f"--radius must be more than 0 and at most {MAX_RADIUS_PX:g} pixels, got {radius:g}"))
-    given_dot, given_bg = getattr(o, "dot_color", None), getattr(o, "background", None)
-    dot = parse_colour(given_dot or "white", "--dot-color")
+        raise SpecError(Diagnostic(f"--dot-size must be more than 0 and at most {MAX_RADIUS_PX:g} pixels, got {radius:g}px"))
+    given_dot, given_bg = getattr(o, "dot_colour", None), getattr(o, "background", None)
+    dot = parse_colour(given_dot or "white", "--dot-colour")
     bg = parse_colour(given_bg or "black", "--background")
     overrides = {
         "shape": getattr(o, "dot_shape", None),
-        "size": (float(given_radius), "px") if given_radius is not None else None,
+        "size": (radius, "px") if size is not None else None,
         "colour": dot if given_dot else None,
         "background": bg if given_bg else None,
         "luminance": getattr(o, "luminance", None),
@@ -390,6 +390,7 @@ def plan(job) -> Plan:
             f"{pix_out} needs an even width and height: the video is {canvas_w}x{canvas_h}, "
             f"the {width}x{height} picture with a background-coloured edge on the right or bottom",
             hint="choose an even --size, or --pix-fmt yuv444p for odd sizes",
+            kind="odd-size",
         )
     rate = Fraction(display.frame_rate_hz).limit_denominator(1001 * 1000)
     if rate <= 0:

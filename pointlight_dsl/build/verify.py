@@ -79,10 +79,13 @@ def verify(
                     report.problems.append(f"{path}: error: missing or does not match the manifest")
         built_specs = {e["spec"] for e in entries}
         if root.is_dir():
+            from .config import load as load_config
+
             inputs, errors, _ = design_build.library_inputs(root, discover(root, exclude=[outdir]))
             report.problems.extend(str(d) for d in errors)
+            config = load_config(root)
             for item in inputs:
-                if item.rel not in built_specs:
+                if item.rel not in built_specs and config.backends_for(item.rel, None):  # a spec its folder builds with nothing is not missing
                     report.problems.append(f"{root / item.rel}: error: spec not built (not in {outdir / MANIFEST_NAME})")
         tasks = _rebuild_tasks(entries, root, report)
         results: list[Result] = []
@@ -132,9 +135,12 @@ def _rebuild_tasks(entries: list[dict[str, Any]], root: Path, report: VerifyRepo
             report.problems.append(f"{entry['path']}: error: backend '{name}' is not available: {e}")
             continue
         if options_json(options) != entry["options"]:
-            # The manifest's options are JSON; rebuild with them on the defaults.
+            # The manifest's options are JSON; rebuild with them on the defaults
+            # (an option renamed since the build by its new name).
+            from ..backends.options import renamed_options
+
             try:
-                options = backends.default_options(name, **entry["options"])
+                options = backends.default_options(name, **renamed_options(name, entry["options"]))
             except SpecError as e:
                 report.problems.append(f"{entry['path']}: error: cannot rebuild with the recorded options: {e}")
                 continue

@@ -34,8 +34,12 @@ class DotStim:
     else to the apparatus's ``field_width_cm`` on a calibrated monitor, else
     to fit the window (`placement`).  The apparatus is ``distance_cm`` and
     ``field_width_cm`` if given, else ``apparatus`` (the spec's
-    ``[apparatus]``, an object or a dict with those keys).  ``dot_size_px`` is the diameter;
-    ``color`` and ``color_space`` are PsychoPy's (default white, "rgb").
+    ``[apparatus]``, an object or a dict with those keys).  ``dot_size`` is the
+    dot's RADIUS, as the backends' ``--dot-size``: a number in field units,
+    ``"3px"`` pixels or ``"0.2deg"`` degrees (with an apparatus); default 3px.
+    (``dot_size_px``, a diameter in pixels, still works for one release, with
+    a FutureWarning.)  ``dot_colour`` (or ``dot_color``, or PsychoPy's own
+    ``color``/``colour``) in ``color_space`` (default white, "rgb").
     Other keyword arguments go to ElementArrayStim.
 
     A display with an [appearance] (or ``dot_shape``, ``luminance``,
@@ -51,8 +55,12 @@ class DotStim:
         display: Display,
         *,
         units: str | None = None,
+        dot_size: str | float | None = None,
         dot_size_px: float | None = None,
+        dot_colour: Any = None,
+        dot_color: Any = None,
         color: Any = None,
+        colour: Any = None,
         color_space: str = "rgb",
         scale_px: float | None = None,
         apparatus: Any = None,
@@ -66,11 +74,12 @@ class DotStim:
     ):
         from psychopy import visual
 
-        given_size, given_colour = dot_size_px, color
-        dot_size_px = DEFAULT_DOT_SIZE_PX if dot_size_px is None else dot_size_px
-        color = (1.0, 1.0, 1.0) if color is None else color
-        if not (dot_size_px > 0):
-            raise ValueError(f"dot_size_px must be positive, got {dot_size_px!r}")
+        diameter_px, length = _dot_size(dot_size, dot_size_px)
+        given = [c for c in (dot_colour, dot_color, color, colour) if c is not None]
+        if len(given) > 1:
+            raise ValueError("give one of dot_colour, dot_color, color, colour: they are one option")
+        given_colour = given[0] if given else None
+        color = (1.0, 1.0, 1.0) if given_colour is None else given_colour
         self.win = win
         self.display = display
         self.placement: Placement = place(
@@ -80,18 +89,22 @@ class DotStim:
         frames, n = self.slots.frame_count, self.slots.slot_count
         # All frames in the stimulus's units at once; PsychoPy takes float64.
         self._xys = self.placement.to_units(self.slots.xy.reshape(-1, 2), win).reshape(frames, n, 2)
-        size = self.placement.pixels_to_units(np.array([dot_size_px, dot_size_px]), win)
+        if length is not None:
+            field = tuple(display.field)
+            apparatus_for_deg = _apparatus_object(apparatus, distance_cm, field_width_cm) if length.unit == "deg" else None
+            diameter_px = 2 * length.pixels(self.placement.scale_px, apparatus_for_deg, field, "dot_size")
+        size = self.placement.pixels_to_units(np.array([diameter_px, diameter_px]), win)
         mask = "circle"
         self.background_rgb255 = None
         overrides = {
             "shape": dot_shape,
-            "size": (given_size / 2, "px") if given_size is not None else None,
+            "size": (diameter_px / 2, "px") if (dot_size is not None or dot_size_px is not None) else None,
             "colour": _rgb255(given_colour, color_space),
             "luminance": luminance,
             "background_luminance": background_luminance,
         }
         if uses_appearance(display, overrides):
-            found = looks(display, self.placement.scale_px, (dot_size_px / 2, "px"), overrides)
+            found = looks(display, self.placement.scale_px, (diameter_px / 2, "px"), overrides)
             if len(found.styles) > 1:
                 raise ValueError(f"DotStim draws one appearance a display; this one has {len(found.styles)} (a figure's or a dot's own)")
             mask, side_px, color, self.background_rgb255 = element(found, self.placement.scale_px)
@@ -159,3 +172,42 @@ def _rgb255(colour: Any, space: str) -> tuple[int, int, int] | None:
         return None
     values = [float(c) for c in (colour if np.ndim(colour) else (colour,) * 3)]
     return tuple(int(round((c + 1) * 127.5)) if space == "rgb" else int(round(c)) for c in values)
+
+
+def _dot_size(dot_size: Any, dot_size_px: float | None):
+    """(diameter in px, None) for the default or the deprecated spelling; (None, Length) for dot_size."""
+    from ..backends.options import parse_length
+    from ..diagnostics import SpecError
+
+    if dot_size is not None and dot_size_px is not None:
+        raise ValueError("give dot_size (a radius) or the deprecated dot_size_px (a diameter), not both")
+    if dot_size_px is not None:
+        import warnings
+
+        if not (dot_size_px > 0):
+            raise ValueError(f"dot_size_px must be positive, got {dot_size_px!r}")
+        warnings.warn(
+            f"DotStim(dot_size_px={dot_size_px:g}) is deprecated and goes in the next release: write dot_size='{dot_size_px / 2:g}px' (a radius)",
+            FutureWarning,
+            stacklevel=3,
+        )
+        return float(dot_size_px), None
+    if dot_size is None:
+        return DEFAULT_DOT_SIZE_PX, None
+    try:
+        return None, parse_length(dot_size, "dot_size")
+    except SpecError as e:
+        raise ValueError(e.diagnostics[0].message) from None
+
+
+def _apparatus_object(apparatus: Any, distance_cm: float | None, field_width_cm: float | None):
+    """An object with deg_to_units for a dot size in degrees."""
+    from ..spec.apparatus import Apparatus
+
+    if isinstance(apparatus, dict):
+        apparatus = Apparatus(**{k: v for k, v in apparatus.items() if k in Apparatus.__dataclass_fields__})
+    if distance_cm is not None and field_width_cm is not None:
+        return Apparatus(distance_cm=distance_cm, field_width_cm=field_width_cm)
+    if apparatus is None or not hasattr(apparatus, "deg_to_units"):
+        raise ValueError("dot_size in degrees needs the apparatus (apparatus=, or distance_cm= and field_width_cm=)")
+    return apparatus
