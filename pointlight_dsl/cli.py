@@ -24,7 +24,7 @@ from .diagnostics import Diagnostic, SpecError
 from .ir import to_json
 from .spec.limits import add_output_cap, apply_output_cap
 from .spec.macros import MACROS
-from .output import Outputs
+from .output import Outputs, gate
 
 # Commands implemented in their own modules, imported only when used.  Each
 # module has add_arguments(parser, command) and run(args, command) -> int.
@@ -58,7 +58,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     _terminate_like_ctrl_c()
     try:
-        return _dispatch(argv)
+        # The gate: every file the command reads is an input no output may
+        # replace, and every output it leaves unfinished is discarded.
+        with gate():
+            return _dispatch(argv)
     except SpecError as e:
         _print_diagnostics(e.diagnostics)
         return 2

@@ -35,12 +35,23 @@ class Diagnostic:
         text = f"{place}: {self.severity}: {self.message}"
         if self.hint:
             text += f"; {self.hint}"
-        return text
+        return one_line(text)
 
     def in_file(self, file: str | None) -> "Diagnostic":
         from dataclasses import replace
 
         return replace(self, file=file)
+
+
+def one_line(text: str) -> str:
+    """``text`` with control characters and line separators escaped: a problem is one line.
+
+    A file name or a quoted value may hold a newline, a carriage return or
+    U+2028; printed raw it would forge a second diagnostic.
+    """
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() or c == " " else c.encode("unicode_escape").decode("ascii") for c in text)
 
 
 class SpecError(Exception):

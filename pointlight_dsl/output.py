@@ -13,6 +13,25 @@ output folder is replaced, not followed out of it).  A target that is one
 of the job's inputs (by path, link or hard link) is refused, and so are a
 socket and a block device.  A full disk or a file over the size limit is a
 SpecError naming the file and the bytes, the temporary file gone.
+
+Only the files the user named (``primary`` and ``asked``) get that
+treatment.  Every other file a job writes -- a folder's members, the decks
+beside a BASIC program, the Pascal unit beside its program -- is a file the
+user did not name, so whatever stands at its path was not put there for
+pldc to write through: a link there is replaced, not followed; a FIFO or
+device there is replaced, not opened.  Two outputs of one job that are the
+same file are refused (``-o terakscr.pas`` would replace the program with
+its unit).
+
+The gate
+--------
+`gate()` brackets one command (cli.py runs every command inside one).
+While it is open, every file read through ``spec.limits.read_regular`` or
+``open_regular`` is recorded as an input by its device and inode, and every
+`Outputs` refuses those files too -- checked when a temporary is made and
+again just before the renames, so an input read after an output was begun
+is still protected.  When the gate closes, every `Outputs` of the command
+that was neither committed nor discarded is discarded.
 """
 
 from __future__ import annotations
@@ -32,6 +51,37 @@ from .diagnostics import Diagnostic, SpecError
 from .signals import held_back
 
 
+# The open gate's inputs, {(st_dev, st_ino): name}, and its unfinished Outputs.
+_GATES: list[tuple[dict[tuple[int, int], str], list["Outputs"]]] = []
+
+
+@contextmanager
+def gate() -> Iterator[None]:
+    """One command's files: inputs recorded as they are read, outputs kept off them.
+
+    Nested gates are separate (a later command in one process starts afresh).
+    """
+    inputs: dict[tuple[int, int], str] = {}
+    live: list[Outputs] = []
+    _GATES.append((inputs, live))
+    try:
+        yield
+    finally:
+        _GATES.pop()
+        for outputs in live:
+            outputs.discard()
+
+
+def note_input(name: str, st: os.stat_result) -> None:
+    """Record a file just read (by its fstat) as an input of the open gate's command."""
+    if _GATES:
+        _GATES[-1][0][(st.st_dev, st.st_ino)] = name
+
+
+def gate_inputs() -> dict[tuple[int, int], str]:
+    return dict(_GATES[-1][0]) if _GATES else {}
+
+
 class Outputs:
     """The files of one compile job.
 
@@ -40,14 +90,18 @@ class Outputs:
     its decks, a dump and its sidecar) name the others with `sibling`.
     """
 
-    def __init__(self, primary: Path | None, inputs: tuple = (), follow_links: bool = True):
+    def __init__(self, primary: Path | None, inputs: tuple = (), follow_links: bool = True, asked: tuple = ()):
         self.primary = Path(primary) if primary is not None else None
         self.inputs = tuple(Path(p) for p in inputs)
         self.follow_links = follow_links
+        # Paths the user named besides the primary (fit's --report and --plot).
+        self.asked = {Path(p) for p in asked} | ({self.primary} if self.primary is not None else set())
         self.expected_bytes: int | None = None  # an estimate, for messages
         self._pending: list[tuple[Path, Path]] = []  # (temporary, target)
         self._special: set[Path] = set()  # targets written in place (FIFO, device)
         self._stdout_buffer: io.BytesIO | None = None
+        if _GATES:
+            _GATES[-1][1].append(self)
 
     @property
     def to_stdout(self) -> bool:
@@ -101,31 +155,57 @@ class Outputs:
     def _checked(self, target: Path) -> Path:
         """The path to write for ``target``, after the refusals above."""
         name = str(target)
+        follow = self.follow_links and target in self.asked
         try:
-            st = os.stat(target) if self.follow_links else os.lstat(target)
+            st = os.stat(target) if follow else os.lstat(target)
         except FileNotFoundError:
             st = None
         except OSError as e:
             raise SpecError(Diagnostic(f"cannot write here: {e.strerror or e}", file=name)) from None
+        path = target
         if st is not None:
-            for inp in self.inputs:
-                try:
-                    if os.path.samefile(inp, target):
-                        raise SpecError(Diagnostic("is an input of this command: refusing to overwrite it", file=name, hint="give another output file"))
-                except OSError:
-                    pass
+            self._refuse_inputs(target, st)
             if stat.S_ISDIR(st.st_mode):
                 raise SpecError(Diagnostic("is a folder: give the output a file name", file=name))
-            if stat.S_ISSOCK(st.st_mode) or stat.S_ISBLK(st.st_mode):
+            if follow and (stat.S_ISSOCK(st.st_mode) or stat.S_ISBLK(st.st_mode)):
                 kind = "a socket" if stat.S_ISSOCK(st.st_mode) else "a block device"
                 raise SpecError(Diagnostic(f"is {kind}: pldc writes only files, FIFOs and character devices", file=name))
-            if stat.S_ISFIFO(st.st_mode) or stat.S_ISCHR(st.st_mode):
-                self._special.add(target)
-                return target
-            if self.follow_links and os.path.islink(target):
+            if follow and (stat.S_ISFIFO(st.st_mode) or stat.S_ISCHR(st.st_mode)):
+                path = target
+            elif follow and os.path.islink(target):
                 # Replace the file the link names, and keep the link.
-                return Path(os.path.realpath(target))
-        return target
+                path = Path(os.path.realpath(target))
+        same = os.path.abspath(path)
+        for _, other in self._pending:
+            if os.path.abspath(other) == same:
+                raise SpecError(Diagnostic("two outputs of this command are this one file: refusing to write one over the other", file=name, hint="give the output another name"))
+        if st is not None and follow and (stat.S_ISFIFO(st.st_mode) or stat.S_ISCHR(st.st_mode)):
+            self._special.add(target)
+        return path
+
+    def _refuse_inputs(self, target: Path, st: os.stat_result) -> None:
+        """Refuse ``target`` (``st``: its stat, or lstat where links are replaced) if it is an input."""
+        identity = (st.st_dev, st.st_ino)
+        known = gate_inputs()
+        for inp in self.inputs:
+            try:
+                s = os.stat(inp)
+                known[(s.st_dev, s.st_ino)] = str(inp)
+            except OSError:
+                pass
+        if identity in known and not (stat.S_ISFIFO(st.st_mode) or stat.S_ISCHR(st.st_mode)):
+            what = "is an input of this command" if known[identity] == str(target) else f"is an input of this command ({_quoted(known[identity])})"
+            raise SpecError(Diagnostic(f"{what}: refusing to overwrite it", file=str(target), hint="give another output file"))
+
+    def _recheck(self) -> None:
+        """Just before the renames: no target became an input since its temporary was made."""
+        for _, target in self._pending:
+            if target in self._special:
+                continue
+            try:
+                self._refuse_inputs(target, os.lstat(target))
+            except FileNotFoundError:
+                pass
 
     def _write_error(self, e: OSError, tmp: Path, target: Path) -> SpecError:
         try:
@@ -147,6 +227,11 @@ class Outputs:
         """Rename every temporary onto its target; flush stdout output."""
         written = []
         mode = _default_file_mode()
+        try:
+            self._recheck()
+        except SpecError:
+            self.discard()
+            raise
         try:
             for tmp, target in self._pending:
                 if target in self._special:
@@ -189,6 +274,11 @@ class Outputs:
             self.commit()
         else:
             self.discard()
+
+
+def _quoted(name: str) -> str:
+    """A file name for a one-line message: control characters shown, not obeyed."""
+    return name if name.isprintable() else repr(name)[1:-1]
 
 
 def _copy_into(tmp: Path, target: Path) -> None:

@@ -20,7 +20,7 @@ import stat
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterator
+from typing import BinaryIO, Iterator
 
 from ..diagnostics import Diagnostic, SpecError
 
@@ -51,6 +51,12 @@ class Cap:
 # A spec of 1 MiB is tens of thousands of dots as text; the library's
 # largest is 2 kB.
 SPEC_BYTES = Cap("input file size", "PLDC_MAX_INPUT_BYTES", 1024 * 1024)
+# A design's conditions.json given back to `pldc jspsych --conditions`.
+CONDITIONS_BYTES = Cap("conditions file size", "PLDC_MAX_CONDITIONS_BYTES", 16 * 1024 * 1024)
+# A recording for `pldc fit`: a long motion-capture session as CSV text.
+RECORDING_BYTES = Cap("recording size", "PLDC_MAX_RECORDING_BYTES", 256 * 1024 * 1024)
+# A Terak stream or framebuffer dump for `pldc terak-replay`, read in chunks.
+STREAM_BYTES = Cap("stream size", "PLDC_MAX_STREAM_BYTES", 2_000_000_000)
 # Estimated bytes of one output file, and the estimated memory of one job.
 OUTPUT_BYTES = Cap("output size", "PLDC_MAX_OUTPUT_BYTES", 2_000_000_000)
 MEMORY_BYTES = Cap("memory", "PLDC_MAX_MEMORY_BYTES", 1_000_000_000)
@@ -96,9 +102,48 @@ def read_regular(path: str | Path, what: str = "input", cap: Cap = SPEC_BYTES) -
 
     Opened with O_NONBLOCK and checked with fstat on the open descriptor, so
     neither a FIFO (which would block the open) nor a file swapped for a
-    device between a check and the open is ever read.
+    device between a check and the open is ever read.  The file is recorded
+    as an input of the command (output.gate): no output may replace it.
     """
     name = str(path)
+    limit = cap.value()
+    fd, _ = _open_checked(name, what, cap)
+    try:
+        chunks, total = [], 0
+        while True:
+            block = os.read(fd, 1 << 20)
+            if not block:
+                break
+            total += len(block)
+            if total > limit:  # the file grew while we read it
+                raise SpecError(Diagnostic(f"grew past the {cap.name} cap of {human_bytes(limit)} while being read", file=name, hint=f"raise it with {cap.env}=BYTES"))
+            chunks.append(block)
+        return b"".join(chunks)
+    except OSError as e:
+        raise SpecError(Diagnostic(f"cannot read: {e.strerror or e}", file=name)) from None
+    finally:
+        os.close(fd)
+
+
+def read_text(path: str | Path, what: str = "input", cap: Cap = SPEC_BYTES) -> str:
+    """A regular file's text, decoded once as UTF-8 (a leading BOM dropped), or a SpecError."""
+    data = read_regular(path, what, cap)
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        line = data.count(b"\n", 0, e.start) + 1
+        raise SpecError(Diagnostic(f"not UTF-8 text (byte {e.start:,})", file=str(path), line=line)) from None
+
+
+def open_regular(path: str | Path, what: str = "input", cap: Cap = SPEC_BYTES) -> BinaryIO:
+    """A regular file opened for reading in chunks, checked as `read_regular` checks it."""
+    fd, _ = _open_checked(str(path), what, cap)
+    return os.fdopen(fd, "rb")
+
+
+def _open_checked(name: str, what: str, cap: Cap) -> tuple[int, os.stat_result]:
+    from ..output import note_input
+
     limit = cap.value()
     try:
         fd = os.open(name, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
@@ -118,20 +163,13 @@ def read_regular(path: str | Path, what: str = "input", cap: Cap = SPEC_BYTES) -
                     hint=f"raise it with {cap.env}=BYTES",
                 )
             )
-        chunks, total = [], 0
-        while True:
-            block = os.read(fd, 1 << 20)
-            if not block:
-                break
-            total += len(block)
-            if total > limit:  # the file grew while we read it
-                raise SpecError(Diagnostic(f"grew past the {cap.name} cap of {human_bytes(limit)} while being read", file=name, hint=f"raise it with {cap.env}=BYTES"))
-            chunks.append(block)
-        return b"".join(chunks)
-    except OSError as e:
-        raise SpecError(Diagnostic(f"cannot read: {e.strerror or e}", file=name)) from None
-    finally:
+        # Reads block again from here: a regular file never waits.
+        os.set_blocking(fd, True)
+    except BaseException:
         os.close(fd)
+        raise
+    note_input(name, st)
+    return fd, st
 
 
 def file_kind(mode: int) -> str:
