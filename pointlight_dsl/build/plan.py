@@ -35,8 +35,10 @@ MAX_FOLDER_DEPTH = 64
 
 def sha256_file(path: Path) -> str:
     """SHA-256 of a file's bytes, hex."""
+    from ..spec.limits import STREAM_BYTES, open_regular
+
     h = hashlib.sha256()
-    with open(path, "rb") as f:
+    with open_regular(path, "spec", STREAM_BYTES) as f:
         for block in iter(lambda: f.read(1 << 20), b""):
             h.update(block)
     return h.hexdigest()

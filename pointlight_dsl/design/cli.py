@@ -85,7 +85,8 @@ def write_design(design: Design, outdir: Path) -> list[Path]:
 
     outdir = Path(outdir)
     rows = design.rows({"spec": [spec_file_name(c) for c in design.conditions]})
-    outputs = Outputs(outdir / "conditions.csv")
+    # A folder's files: a link planted in it is replaced, never written through.
+    outputs = Outputs(outdir / "conditions.csv", follow_links=False)
     with outputs:
         for c in design.conditions:
             with outputs.open(outdir / spec_file_name(c)) as f:

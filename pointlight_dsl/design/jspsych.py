@@ -84,11 +84,12 @@ def conditions_source(conditions: list[dict]) -> str:
 
 def read_conditions(path: str, names: list[str]) -> list[dict]:
     """A conditions.json: a list of objects, each naming one of the displays."""
+    from ..spec.limits import CONDITIONS_BYTES, read_text
+
+    text = read_text(path, "conditions file", CONDITIONS_BYTES)
     try:
-        data = json.loads(Path(path).read_bytes())
-    except OSError as e:
-        raise SpecError(Diagnostic(f"cannot read the conditions: {e.strerror or e}", file=path)) from None
-    except (ValueError, UnicodeDecodeError) as e:
+        data = json.loads(text)
+    except ValueError as e:
         raise SpecError(Diagnostic(f"not JSON: {e}", file=path)) from None
     if not isinstance(data, list) or not data:
         raise SpecError(Diagnostic("conditions must be a non-empty list of objects (a design's conditions.json)", file=path, pointer=""))
@@ -221,7 +222,8 @@ def run(args: argparse.Namespace, command: str) -> int:
     }
     if conditions is not None:
         files["conditions.js"] = conditions_source(conditions)
-    with Outputs(out / FILES[0]) as outputs:
+    # A folder's files: a link planted in it is replaced, never written through.
+    with Outputs(out / FILES[0], follow_links=False) as outputs:
         for name, text in files.items():
             with outputs.open(out / name) as f:
                 f.write(text.encode("utf-8"))

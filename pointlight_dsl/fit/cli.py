@@ -349,7 +349,8 @@ def _write(args, r: dict) -> None:
         comments=comments(r),
     )
     text = S.spec_text(parts, r["rec"].markers, r["fit"], r["dims"], r["rec"].segments, r["center"], r["common"])
-    with Outputs(None if args.output == "-" else Path(args.output)) as out:
+    asked = [Path(p) for p in (args.report, args.plot) if p]
+    with Outputs(None if args.output == "-" else Path(args.output), asked=tuple(asked)) as out:
         with out.open() as f:
             f.write(text.encode())
         if args.report:

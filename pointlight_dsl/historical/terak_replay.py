@@ -13,7 +13,6 @@ from __future__ import annotations
 import math
 import os
 import re
-import stat
 import struct
 import zlib
 from dataclasses import dataclass
@@ -24,7 +23,7 @@ import numpy as np
 
 from ..backends import terak
 from ..diagnostics import Diagnostic, SpecError
-from ..spec.limits import file_kind
+from ..spec.limits import STREAM_BYTES, open_regular
 from ..output import Outputs
 
 # A frame shown longer than a minute is an edited stream, not a display.
@@ -75,8 +74,7 @@ class Stream:
         self.path = Path(path)
         self.encoding = encoding_of(self.path, encoding)
         try:
-            if not stat.S_ISREG(os.stat(self.path).st_mode):  # a FIFO would hang, /dev/zero never end
-                raise SpecError(Diagnostic(f"not a regular file ({file_kind(os.stat(self.path).st_mode)}): pldc replays only files", file=str(self.path)))
+            # open_regular refuses a FIFO (it would hang) and /dev/zero (it never ends).
             self.info = _read_ops_info(self.path) if self.encoding == "ops" else _read_fb_info(self.path)
         except OSError as e:
             raise SpecError(Diagnostic(f"cannot read: {e.strerror or e}", file=str(self.path))) from None
@@ -112,8 +110,8 @@ def unpack_frame(data: bytes) -> np.ndarray:
 
 
 def _read_fb_info(path: Path) -> StreamInfo:
-    size = path.stat().st_size
-    with open(path, "rb") as f:
+    with open_regular(path, "stream", STREAM_BYTES) as f:
+        size = os.fstat(f.fileno()).st_size
         head = f.read(terak.FB_HEADER.size)
     if len(head) < terak.FB_HEADER.size or not head.startswith(terak.FB_MAGIC):
         raise SpecError(Diagnostic("not a Terak framebuffer dump (no TERAK-FB header)", file=str(path)))
@@ -137,7 +135,7 @@ def _read_fb_info(path: Path) -> StreamInfo:
 
 
 def _replay_fb(path: Path, info: StreamInfo) -> Iterator[Frame]:
-    with open(path, "rb") as f:
+    with open_regular(path, "stream", STREAM_BYTES) as f:
         header_bytes = terak.FB_HEADER.unpack(f.read(terak.FB_HEADER.size))[2]
         f.seek(header_bytes)
         for first in range(0, info.frames, terak.CHUNK_FRAMES):
@@ -152,7 +150,7 @@ def _replay_fb(path: Path, info: StreamInfo) -> Iterator[Frame]:
 
 
 def _lines(path: Path) -> Iterator[tuple[int, list[str]]]:
-    with open(path, "rb") as f:
+    with open_regular(path, "stream", STREAM_BYTES) as f:
         for n, raw in enumerate(f, 1):
             try:
                 text = raw.decode("utf-8")
@@ -287,7 +285,7 @@ def png_bytes(pixels: np.ndarray) -> bytes:
 
 def write_pngs(stream: Stream, folder: Path, scale: int = 1) -> int:
     """frame_000000.png ... in ``folder``, all renamed into place together."""
-    with Outputs(folder / "frame_000000.png") as outputs:
+    with Outputs(folder / "frame_000000.png", follow_links=False) as outputs:
         for frame in stream:
             with outputs.open(folder / f"frame_{frame.index:06d}.png") as f:
                 f.write(png_bytes(_scaled(frame.pixels, scale)))

@@ -77,12 +77,9 @@ def read(path: str | Path, rate_hz: float | None = None, end_sites: bool = False
     suffix = path.suffix.lower()
     if suffix not in FORMATS:
         raise SpecError(Diagnostic(f"unknown kind of recording '{path.suffix or path.name}' (known: {', '.join(sorted(FORMATS))})", file=name))
-    try:
-        data = path.read_bytes()
-    except IsADirectoryError:
-        raise SpecError(Diagnostic("is a folder, not a recording", file=name)) from None
-    except OSError as e:
-        raise SpecError(Diagnostic(f"cannot read: {e.strerror or e}", file=name)) from None
+    from ...spec.limits import RECORDING_BYTES, read_regular
+
+    data = read_regular(path, "recording", RECORDING_BYTES)
     module = importlib.import_module(FORMATS[suffix])
     rec = module.parse(data, name, rate_hz=rate_hz, end_sites=end_sites)
     check(rec)

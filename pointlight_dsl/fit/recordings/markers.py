@@ -99,11 +99,12 @@ def map_file(rec: Recording, path: str) -> Recording:
     """A marker set from a TOML file (see the module's docstring)."""
     import tomllib
 
+    from ...spec.limits import read_text
+
+    text = read_text(path, "marker map")
     try:
-        doc = tomllib.loads(open(path, encoding="utf-8").read())
-    except OSError as e:
-        raise SpecError(Diagnostic(f"cannot read: {e.strerror or e}", file=path)) from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
         raise SpecError(Diagnostic(f"not a TOML marker map: {e}", file=path)) from None
     unknown = set(doc) - {"markers", "segments"}
     if unknown:
