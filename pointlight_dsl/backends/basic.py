@@ -238,7 +238,7 @@ def program(display: Display, dialect: str, spec_path: str = "-", plot: bool = F
     for text in _header(display, spec_path, dialect):
         p.add("REM " + text)
     for d, dot in enumerate(display.dots, 1):
-        p.add(f"REM DOT {d}: {dot.name.upper()}")
+        p.add(f"REM DOT {d}: {_ascii(dot.name.upper())}")
     nc = max(1, max(len(comps) for dot in display.dots for comps in dot.axes))
     # Drift and visibility windows (docs/format.md §7.3) add statements only to the
     # programs of displays that have them.
@@ -433,7 +433,7 @@ def _header(display: Display, spec_path: str, dialect: str) -> list[str]:
     # Upper case like the rest of the program, except the spec's path, whose
     # case matters on most file systems.
     return [
-        f"POINT-LIGHT DISPLAY {display.name.upper()}, FOURIER SYNTHESIS AFTER SHUM (1981)",
+        f"POINT-LIGHT DISPLAY {_ascii(display.name.upper())}, FOURIER SYNTHESIS AFTER SHUM (1981)",
         f"SPEC {_shorten(_ascii(spec_path))}",
         f"PLDC {__version__}, BASIC DIALECT {dialect.upper()}",
     ]
@@ -445,9 +445,11 @@ def _shorten(path: str, limit: int = 200) -> str:
 
 
 def _ascii(text: str) -> str:
-    # Printable ASCII only: a newline (or any control character) in a spec's
-    # path would end the REM line and make the rest a program line.
-    return "".join(c if " " <= c <= "~" else "?" for c in text)
+    # A newline (or any control character) in a spec's path would end the REM
+    # line and make the rest a program line: escape/basic.py.
+    from .escape.basic import rem
+
+    return rem(text)
 
 
 class _Program:

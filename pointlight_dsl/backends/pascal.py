@@ -464,10 +464,10 @@ def program_name(name: str) -> str:
 
 
 def _comment(text: str) -> str:
-    # Nothing in a name may close the comment or leave the line.
-    text = text.encode("ascii", "replace").decode("ascii")
-    text = re.sub(r"[\x00-\x1f\x7f]", " ", text)
-    return text.replace("*)", "* )").replace("}", ")").replace("(*", "( *").replace("{", "(")
+    # Nothing in a name may close the comment or leave the line: escape/pascal.py.
+    from .escape.pascal import comment
+
+    return comment(text)
 
 
 def _shorten(path: str, limit: int = 200) -> str:

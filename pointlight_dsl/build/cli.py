@@ -84,10 +84,12 @@ def _run(args: argparse.Namespace, command: str, executor) -> int:
             if args.backend:
                 raise SpecError(Diagnostic("--check verifies every output in the manifest; drop --backend", file="pldc build"))
             report = verify(args.out, args.dir, args.jobs, executor=executor)
+        from ..diagnostics import one_line
+
         for line in report.problems:
-            print(line, file=sys.stderr)
+            print(one_line(line), file=sys.stderr)
         for line in report.notes:
-            print(f"note: {line}", file=sys.stderr)
+            print(one_line(f"note: {line}"), file=sys.stderr)
         print(report.summary())
         return report.status
     names = parse_backends(args.backend)

@@ -125,10 +125,11 @@ def load_input(root: Path, rel: str) -> LibraryInput | None:
     """The input called ``rel`` (for verify), or None if it is gone."""
     if not is_condition(rel):
         path = Path(root) / rel
-        return LibraryInput(rel, path, None) if path.is_file() else None
+        # Anything at the path is read (and a FIFO or device refused by name); nothing there is gone.
+        return LibraryInput(rel, path, None) if os.path.lexists(path) else None
     design_rel, name = rel.split(SEPARATOR, 1)
     path = Path(root) / design_rel
-    if not path.is_file():
+    if not os.path.lexists(path):
         return None
     d = designs.design_from_source(read_source(path), root=root, compile_check=False)
     for c in d.conditions:

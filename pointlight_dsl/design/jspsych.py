@@ -213,7 +213,7 @@ def run(args: argparse.Namespace, command: str) -> int:
             names.append(display.name)
     out = Path(args.out)
     if out.exists() and not out.is_dir():
-        raise SpecError(Diagnostic("--out must be a folder", file=str(out)))
+        raise SpecError(Diagnostic("is not a folder: --out names the experiment's folder", file=str(out)))
     conditions = read_conditions(args.conditions, names) if args.conditions else (design_rows or None)
     files = {
         "plugin-pointlight.js": plugin_source(),

@@ -127,8 +127,11 @@ class Condition:
 
         # The header names no index: adding a level elsewhere must not change
         # this condition's bytes (a build rebuilds only what changed).
+        from ..backends.escape import toml as toml_escape
+
         about = ", ".join(f"{f} = {lab}" for f, lab in self.labels)
-        head = f"# a condition of design {Path(design.path).name}: {about}\n"
+        # A file name or a label may hold a newline: escaped, it stays in the comment.
+        head = toml_escape.comment(f"a condition of design {Path(design.path).name}: {about}") + "\n"
         return head + tomli_w.dumps(self.document, multiline_strings=True)
 
 

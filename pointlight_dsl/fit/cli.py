@@ -337,11 +337,13 @@ def _warn(r: dict) -> None:
 
 
 def _write(args, r: dict) -> None:
+    from ..backends.escape.toml import comment_text as one_line_text
     from .plot import svg
 
     parts = S.SpecParts(
         name=r["name"],
-        title=f"Fitted from {Path(r['rec'].source).name}",
+        # A title is one line: a newline in the file name is shown, not kept.
+        title=f"Fitted from {one_line_text(Path(r['rec'].source).name)}",
         period_frames=r["period"],
         cycles=(r["frames"] - 1) / float(S.SIG.format(r["period"])),
         frame_rate=r["rec"].rate_hz,

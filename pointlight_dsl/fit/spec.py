@@ -181,7 +181,10 @@ def spec_text(parts: SpecParts, markers: tuple[str, ...], fit: Fit, dims: int, s
         figure["dot"] = dots
         doc["figure"] = [figure]
     body = _toml(doc)
-    return "".join(f"# {line}\n" if line else "#\n" for line in parts.comments) + body
+    from ..backends.escape import toml as toml_escape
+
+    # A recording's file name may hold a newline: escaped, it stays in its comment.
+    return "".join(toml_escape.comment(line) + "\n" if line else "#\n" for line in parts.comments) + body
 
 
 def _value(v) -> str:

@@ -58,7 +58,10 @@ def run(args: argparse.Namespace, command: str) -> int:
         data = read_regular(file, "deck")
         decks.append(_read_deck(data, file))
     doc = _merge(decks)
-    text = f"# Imported by pldc {__version__} import-basic from {', '.join(args.deck)}\n" + tomli_w.dumps(doc)
+    from ..backends.escape import toml as toml_escape
+
+    # A deck's file name may hold a newline: escaped, it stays in the comment.
+    text = toml_escape.comment(f"Imported by pldc {__version__} import-basic from {', '.join(args.deck)}") + "\n" + tomli_w.dumps(doc)
     target = None if args.output in (None, "-") else Path(args.output)
     with Outputs(target, inputs=tuple(args.deck)) as outputs, outputs.open() as f:
         f.write(text.encode("utf-8"))
