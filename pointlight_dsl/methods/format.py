@@ -24,22 +24,18 @@ def render(m, fmt: str) -> str:
 
 
 def _markdown(m) -> str:
+    # Everything but our own marks goes through the Markdown escaper: titles,
+    # names, labels and file names come from the inputs (backends/escape/markdown.py).
+    from ..backends.escape.markdown import inline
+
     out = ["## Methods", ""]
     for s in m.sections:
-        out += [f"### Stimuli: {_md_escape(s.title)}", "", " ".join(s.paragraph), "", "| Parameter | Value |", "|---|---|"]
-        out += [f"| {_md_cell(k)} | {_md_cell(v)} |" for k, v in s.table]
+        out += [f"### Stimuli: {inline(s.title)}", "", inline(" ".join(s.paragraph)), "", "| Parameter | Value |", "|---|---|"]
+        out += [f"| {inline(k, in_cell=True)} | {inline(v, in_cell=True)} |" for k, v in s.table]
         out.append("")
     out += ["### References", ""]
-    out += [f"- {_md_escape(r)}" for r in m.references]
+    out += [f"- {inline(r)}" for r in m.references]
     return "\n".join(out) + "\n"
-
-
-def _md_escape(text: str) -> str:
-    return re.sub(r"([\\*_\[\]<>|#])", r"\\\1", text)
-
-
-def _md_cell(text: str) -> str:
-    return text.replace("|", "\\|")
 
 
 _TEX = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#", "_": r"\_", "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}", "^": r"\textasciicircum{}"}
