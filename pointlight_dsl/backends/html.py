@@ -19,7 +19,7 @@ from __future__ import annotations
 import argparse
 import math
 import re
-from html import escape
+from .escape.html import attribute as escape
 
 from .. import web
 from .._version import __version__

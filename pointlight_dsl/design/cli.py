@@ -62,11 +62,15 @@ def conditions_csv(rows: list[dict[str, Any]]) -> str:
     import io
 
     buf = io.StringIO()
+    from ..backends.escape.csv import cell
+
     writer = csv.writer(buf, lineterminator="\n")
     header = list(rows[0]) if rows else ["condition", "name"]
-    writer.writerow(header)
+    # A label or a factor's name such as =HYPERLINK(...) is text, not a
+    # formula, to a spreadsheet (docs/security.md).
+    writer.writerow([cell(h) for h in header])
     for row in rows:
-        writer.writerow([row[h] for h in header])
+        writer.writerow([cell(row[h]) for h in header])
     return buf.getvalue()
 
 

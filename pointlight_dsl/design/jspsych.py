@@ -78,8 +78,13 @@ def stimuli_source(irs: list[dict]) -> str:
 
 
 def conditions_source(conditions: list[dict]) -> str:
-    body = ",\n".join(web.js_json(c) for c in conditions)
-    return f"/* A design's conditions (jsPsych timeline variables), written by pldc {__version__}. */\nwindow.POINTLIGHT_CONDITIONS = [\n{body}\n];\n"
+    """conditions.js: the rows as JSON.parse of a string, so that a factor named
+    ``__proto__`` is a key like any other (in an object literal it would set the
+    row's prototype): backends/escape/js.py."""
+    from ..backends.escape.js import string
+
+    body = "[\n" + ",\n".join(web.js_json(c) for c in conditions) + "\n]"
+    return f"/* A design's conditions (jsPsych timeline variables), written by pldc {__version__}. */\nwindow.POINTLIGHT_CONDITIONS = JSON.parse({string(body)});\n"
 
 
 def read_conditions(path: str, names: list[str]) -> list[dict]:
@@ -119,8 +124,15 @@ def example_page(jspsych_base: str, names: list[str], with_conditions: bool = Fa
     if with_conditions:
         scripts = '<script src="stimuli.js"></script>\n<script src="conditions.js"></script>'
         comment = f"Conditions of conditions.js, each playing its display ({listed}).  F or J answers."
-        timeline = """const byName = {};
+        # Keys from data (display names, factor names) are data: a map without
+        # a prototype, and own properties defined, never assigned (an assigned
+        # "__proto__" sets the prototype; "constructor" is "in" every object).
+        timeline = """const byName = Object.create(null);
 window.POINTLIGHT_STIMULI.forEach(function (s) { byName[s.display.name] = s; });
+function setOwn(target, key, value) {
+  Object.defineProperty(target, key, { value: value, enumerable: true, writable: true, configurable: true });
+  return target;
+}
 const timeline = [{
   timeline: [{
     type: jsPsychPointlight,
@@ -130,11 +142,11 @@ const timeline = [{
     prompt: "<p>F: one object &nbsp; J: separate dots</p>",
     on_finish: function (data) {
       const row = window.POINTLIGHT_CONDITIONS[jsPsych.evaluateTimelineVariable("index")];
-      Object.keys(row).forEach(function (k) { if (!(k in data)) data[k] = row[k]; });
+      Object.keys(row).forEach(function (k) { if (!Object.prototype.hasOwnProperty.call(data, k)) setOwn(data, k, row[k]); });
     },
   }],
   timeline_variables: window.POINTLIGHT_CONDITIONS.map(function (row, index) {
-    return Object.assign({ index: index }, row);
+    return Object.keys(row).reduce(function (v, k) { return setOwn(v, k, row[k]); }, { index: index });
   }),
 }];"""
     else:
@@ -213,7 +225,7 @@ def run(args: argparse.Namespace, command: str) -> int:
             names.append(display.name)
     out = Path(args.out)
     if out.exists() and not out.is_dir():
-        raise SpecError(Diagnostic("is not a folder: --out names the experiment's folder", file=str(out)))
+        raise SpecError(Diagnostic("is not a folder: --out must be a folder", file=str(out)))
     conditions = read_conditions(args.conditions, names) if args.conditions else (design_rows or None)
     files = {
         "plugin-pointlight.js": plugin_source(),

@@ -5,25 +5,30 @@ return is a formula to Excel, LibreOffice and Google Sheets
 (``=HYPERLINK(...)``, ``@SUM(...)``, ``-2+3`` and DDE payloads).  As the
 OWASP guidance says, such a cell gets a single quote in front: a spreadsheet
 shows it as text, and the quote is the one visible change.  Numbers stay
-numbers (``-1`` as a number is written as the number); quoting of commas,
-quotes and newlines is the csv module's.  docs/security.md tells a
+numbers: a number, or a text cell that is nothing but a decimal number
+(``-45``, ``+0.5``, ``-1e3``), is written as it is -- a spreadsheet reads it
+as that number and runs nothing.  Quoting of commas, quotes and newlines is
+the csv module's.  docs/security.md tells a
 spreadsheet user what to expect.
 """
 
 from __future__ import annotations
 
+import re
 from typing import Any
+
+_NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
 
 FORMULA_STARTS = ("=", "+", "-", "@", "\t", "\r", "\uff1d", "\uff0b", "\uff0d", "\uff20")
 
 
 def cell(value: Any) -> Any:
     """``value`` for a CSV cell: a text cell that starts like a formula gets a leading quote."""
-    if isinstance(value, str) and value.startswith(FORMULA_STARTS):
+    if isinstance(value, str) and value.startswith(FORMULA_STARTS) and not _NUMBER.fullmatch(value):
         return "'" + value
     return value
 
 
 def is_formula(text: str) -> bool:
     """Would a spreadsheet run this cell's text (as read back by the csv module)?"""
-    return text.startswith(FORMULA_STARTS)
+    return text.startswith(FORMULA_STARTS) and not _NUMBER.fullmatch(text)
