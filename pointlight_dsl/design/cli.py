@@ -58,20 +58,12 @@ def design_warnings(design: Design, compiled: list) -> list[Diagnostic]:
 
 def conditions_csv(rows: list[dict[str, Any]]) -> str:
     """The rows as CSV (PsychoPy's importConditions): a header, then one row each."""
-    import csv
-    import io
+    from ..backends.escape.csv import row as csv_row
 
-    buf = io.StringIO()
-    from ..backends.escape.csv import cell
-
-    writer = csv.writer(buf, lineterminator="\n")
     header = list(rows[0]) if rows else ["condition", "name"]
     # A label or a factor's name such as =HYPERLINK(...) is text, not a
     # formula, to a spreadsheet (docs/security.md).
-    writer.writerow([cell(h) for h in header])
-    for row in rows:
-        writer.writerow([cell(row[h]) for h in header])
-    return buf.getvalue()
+    return csv_row(header) + "".join(csv_row([r[h] for h in header]) for r in rows)
 
 
 def conditions_json(rows: list[dict[str, Any]]) -> str:

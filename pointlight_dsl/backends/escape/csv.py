@@ -7,8 +7,10 @@ OWASP guidance says, such a cell gets a single quote in front: a spreadsheet
 shows it as text, and the quote is the one visible change.  Numbers stay
 numbers: a number, or a text cell that is nothing but a decimal number
 (``-45``, ``+0.5``, ``-1e3``), is written as it is -- a spreadsheet reads it
-as that number and runs nothing.  Quoting of commas, quotes and newlines is
-the csv module's.  docs/security.md tells a
+as that number and runs nothing.  `row` writes a line as the csv module
+does (minimal quoting, quotes doubled), except that a carriage return in a
+cell is quoted too: the csv module, ending lines with ``\n``, left a bare
+``\r`` unquoted, and a reader then split the row there.  docs/security.md tells a
 spreadsheet user what to expect.
 """
 
@@ -32,3 +34,17 @@ def cell(value: Any) -> Any:
 def is_formula(text: str) -> bool:
     """Would a spreadsheet run this cell's text (as read back by the csv module)?"""
     return text.startswith(FORMULA_STARTS) and not _NUMBER.fullmatch(text)
+
+
+def row(values) -> str:
+    """One CSV line (ending in ``\n``) of ``values``, each through `cell`."""
+    out = []
+    for value in values:
+        value = cell(value)
+        text = "" if value is None else str(value)
+        if any(c in text for c in ',"\r\n'):
+            text = '"' + text.replace('"', '""') + '"'
+        out.append(text)
+    if out == [""]:
+        out = ['""']  # a lone empty cell, quoted so that the line is not blank
+    return ",".join(out) + "\n"
