@@ -161,7 +161,8 @@ def write_if_changed(path: Path, content: str) -> None:
             return
     except (OSError, UnicodeDecodeError):
         pass
-    outputs = Outputs(path)
+    # A file of OUTDIR's own: a link planted at its name is replaced, not followed.
+    outputs = Outputs(path, follow_links=False)
     with outputs, outputs.open() as f:
         f.write(content.encode("utf-8"))
 
