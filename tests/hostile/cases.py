@@ -166,6 +166,37 @@ def _jobs_1000(folder: Path) -> list[str]:
     return ["build", "lib", "--out", "out", "-b", "csv", "-j", "1000"]
 
 
+def _recording_fifo(folder: Path) -> list[str]:
+    os.mkfifo(folder / "rec.csv")
+    return ["fit", "rec.csv", "-o", "-"]
+
+
+def _map_fifo(folder: Path) -> list[str]:
+    import pointlight_dsl
+
+    _write(folder, "s.toml", GOOD)
+    pointlight_dsl.compile(folder / "s.toml", "csv", folder / "rec.csv")
+    os.mkfifo(folder / "map.toml")
+    return ["fit", "rec.csv", "--map", "map.toml", "-o", "-"]
+
+
+def _conditions_fifo(folder: Path) -> list[str]:
+    _write(folder, "s.toml", GOOD)
+    os.mkfifo(folder / "conditions.json")
+    return ["jspsych", "s.toml", "--conditions", "conditions.json", "--out", "exp"]
+
+
+def _conditions_dev_zero(folder: Path) -> list[str]:
+    _write(folder, "s.toml", GOOD)
+    (folder / "conditions.json").symlink_to("/dev/zero")
+    return ["jspsych", "s.toml", "--conditions", "conditions.json", "--out", "exp"]
+
+
+def _methods_onto_spec(folder: Path) -> list[str]:
+    _write(folder, "s.toml", GOOD)
+    return ["methods", "s.toml", "-o", "s.toml"]
+
+
 def _many_dots() -> str:
     return toml().replace('[[dot]]\nmotion = "circle(r=40)"', "") + "".join('[[dot]]\nmotion="circle(1)"\n' for _ in range(10_001))
 
@@ -210,4 +241,10 @@ CASES: list[Case] = [
     Case("check-with-a-hostile-spec", _check_folder_isolation, 2, "2 specs, 1 with problems"),
     Case("terak-replay-edited-refreshes", _replay_edited, 2, "refreshes: expected 0 to 3,600"),
     Case("jobs-1000", _jobs_1000, 0, "1 built", "capped by the cores"),
+    # The newer commands' inputs and outputs, through the same gate.
+    Case("recording-is-a-fifo", _recording_fifo, 2, "not a regular file (a FIFO)"),
+    Case("marker-map-is-a-fifo", _map_fifo, 2, "not a regular file (a FIFO)"),
+    Case("conditions-is-a-fifo", _conditions_fifo, 2, "not a regular file (a FIFO)"),
+    Case("conditions-links-to-dev-zero", _conditions_dev_zero, 2, "not a regular file (a character device)"),
+    Case("methods-output-is-the-spec", _methods_onto_spec, 2, "is an input of this command"),
 ]
