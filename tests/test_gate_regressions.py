@@ -320,3 +320,14 @@ def test_fifo_inputs_are_refused_not_waited_on(tmp_path):
             assert run("compile", s, "-q", "-b", "csv", "-o", tmp_path / "x.csv")[0] == 0
         done = subprocess.run(["python3" if False else os.sys.executable, "-m", "pointlight_dsl", *map(str, argv)], env=env, capture_output=True, text=True, timeout=120)
         assert done.returncode == 2 and "not a regular file (a FIFO)" in done.stderr, (argv, done.stderr)
+
+
+def test_terak_replay_does_not_delete_its_stream_with_an_old_frames_name(tmp_path):
+    s = spec(tmp_path / "s.toml")
+    out = tmp_path / "frames"
+    out.mkdir()
+    stream = out / "frame_000999.png"  # a name the clean-up of longer replays removes
+    assert run("compile", s, "-q", "-b", "terak", "-o", tmp_path / "s.tfs")[0] == 0
+    stream.write_bytes((tmp_path / "s.tfs").read_bytes())
+    assert run("terak-replay", stream, "--format", "ops", "-o", out)[0] == 0
+    assert stream.read_bytes() == (tmp_path / "s.tfs").read_bytes()

@@ -289,11 +289,17 @@ def write_pngs(stream: Stream, folder: Path, scale: int = 1) -> int:
         for frame in stream:
             with outputs.open(folder / f"frame_{frame.index:06d}.png") as f:
                 f.write(png_bytes(_scaled(frame.pixels, scale)))
-    # Frames of an earlier, longer replay into this folder would mix with ours.
+    # Frames of an earlier, longer replay into this folder would mix with ours;
+    # an input of this command that happens to carry such a name stays.
+    from ..output import gate_inputs
+
+    inputs = gate_inputs()
     for old in folder.glob("frame_*.png"):
         m = re.fullmatch(r"frame_(\d{6,})\.png", old.name)
         if m and int(m.group(1)) >= stream.info.frames and old.is_file() and not old.is_symlink():
-            old.unlink()
+            st = old.stat()
+            if (st.st_dev, st.st_ino) not in inputs:
+                old.unlink()
     return stream.info.frames
 
 
