@@ -99,6 +99,7 @@ class Outputs:
         self.expected_bytes: int | None = None  # an estimate, for messages
         self._pending: list[tuple[Path, Path]] = []  # (temporary, target)
         self._special: set[Path] = set()  # targets written in place (FIFO, device)
+        self._targets: set[str] = set()  # absolute paths of the targets, for "two outputs, one file"
         self._stdout_buffer: io.BytesIO | None = None
         if _GATES:
             _GATES[-1][1].append(self)
@@ -132,6 +133,7 @@ class Outputs:
             with held_back():
                 fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp" + target.suffix, dir=folder)
                 self._pending.append((Path(tmp), target))
+                self._targets.add(os.path.abspath(target))
         except OSError as e:
             raise SpecError(Diagnostic(f"cannot write here: {e.strerror or e}", file=str(target))) from None
         os.close(fd)
@@ -175,26 +177,28 @@ class Outputs:
             elif follow and os.path.islink(target):
                 # Replace the file the link names, and keep the link.
                 path = Path(os.path.realpath(target))
-        same = os.path.abspath(path)
-        for _, other in self._pending:
-            if os.path.abspath(other) == same:
-                raise SpecError(Diagnostic("two outputs of this command are this one file: refusing to write one over the other", file=name, hint="give the output another name"))
+        if os.path.abspath(path) in self._targets:
+            raise SpecError(Diagnostic("two outputs of this command are this one file: refusing to write one over the other", file=name, hint="give the output another name"))
         if st is not None and follow and (stat.S_ISFIFO(st.st_mode) or stat.S_ISCHR(st.st_mode)):
             self._special.add(target)
         return path
 
     def _refuse_inputs(self, target: Path, st: os.stat_result) -> None:
         """Refuse ``target`` (``st``: its stat, or lstat where links are replaced) if it is an input."""
+        if stat.S_ISFIFO(st.st_mode) or stat.S_ISCHR(st.st_mode):
+            return  # never read as an input (the input door takes regular files only)
         identity = (st.st_dev, st.st_ino)
-        known = gate_inputs()
-        for inp in self.inputs:
+        found = _GATES[-1][0].get(identity) if _GATES else None
+        for inp in self.inputs if found is None else ():
             try:
                 s = os.stat(inp)
-                known[(s.st_dev, s.st_ino)] = str(inp)
             except OSError:
-                pass
-        if identity in known and not (stat.S_ISFIFO(st.st_mode) or stat.S_ISCHR(st.st_mode)):
-            what = "is an input of this command" if known[identity] == str(target) else f"is an input of this command ({_quoted(known[identity])})"
+                continue
+            if (s.st_dev, s.st_ino) == identity:
+                found = str(inp)
+                break
+        if found is not None:
+            what = "is an input of this command" if found == str(target) else f"is an input of this command ({_quoted(found)})"
             raise SpecError(Diagnostic(f"{what}: refusing to overwrite it", file=str(target), hint="give another output file"))
 
     def _recheck(self) -> None:
@@ -249,6 +253,7 @@ class Outputs:
             self.discard()
             raise SpecError(Diagnostic(f"cannot write: {e.strerror or e}", file=str(target))) from None
         self._pending.clear()
+        self._targets.clear()
         if self._stdout_buffer is not None:
             sys.stdout.flush()
             sys.stdout.buffer.write(self._stdout_buffer.getvalue())
@@ -264,6 +269,7 @@ class Outputs:
             except FileNotFoundError:
                 pass
         self._pending.clear()
+        self._targets.clear()
         self._stdout_buffer = None
 
     def __enter__(self) -> "Outputs":
