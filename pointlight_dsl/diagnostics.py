@@ -41,8 +41,8 @@ class Diagnostic:
         if self.pointer is not None:
             place += f":{self.pointer or '/'}"
         who = f" [{', '.join(self.backends)}]" if self.backends else ""
-        head = f"{place}: {self.severity}{who}: "
-        body = self.message + (f"; {self.hint}" if self.hint else "")
+        head = one_line(f"{place}: {self.severity}{who}: ")
+        body = one_line(self.message + (f"; {self.hint}" if self.hint else ""))
         # The place is never cut (a long path is the path); what is said is, to fit the line.
         return head + clip(body, max(MAX_LINE - len(head), MIN_BODY))
 
@@ -50,6 +50,17 @@ class Diagnostic:
         from dataclasses import replace
 
         return replace(self, file=file)
+
+
+def one_line(text: str) -> str:
+    """``text`` with control characters and line separators escaped: a problem is one line.
+
+    A file name or a quoted value may hold a newline, a carriage return or
+    U+2028; printed raw it would forge a second diagnostic.
+    """
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() or c == " " else c.encode("unicode_escape").decode("ascii") for c in text)
 
 
 class SpecError(Exception):

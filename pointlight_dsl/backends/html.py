@@ -17,7 +17,7 @@ jsPsych plugin's ``stimulus_sha256``).  See docs/web.md.
 from __future__ import annotations
 
 import argparse
-from html import escape
+from .escape.html import attribute as escape
 
 from .. import web
 from .._version import __version__

@@ -58,16 +58,12 @@ def design_warnings(design: Design, compiled: list) -> list[Diagnostic]:
 
 def conditions_csv(rows: list[dict[str, Any]]) -> str:
     """The rows as CSV (PsychoPy's importConditions): a header, then one row each."""
-    import csv
-    import io
+    from ..backends.escape.csv import row as csv_row
 
-    buf = io.StringIO()
-    writer = csv.writer(buf, lineterminator="\n")
     header = list(rows[0]) if rows else ["condition", "name"]
-    writer.writerow(header)
-    for row in rows:
-        writer.writerow([row[h] for h in header])
-    return buf.getvalue()
+    # A label or a factor's name such as =HYPERLINK(...) is text, not a
+    # formula, to a spreadsheet (docs/security.md).
+    return csv_row(header) + "".join(csv_row([r[h] for h in header]) for r in rows)
 
 
 def conditions_json(rows: list[dict[str, Any]]) -> str:
@@ -85,7 +81,8 @@ def write_design(design: Design, outdir: Path) -> list[Path]:
 
     outdir = Path(outdir)
     rows = design.rows({"spec": [spec_file_name(c) for c in design.conditions]})
-    outputs = Outputs(outdir / "conditions.csv")
+    # A folder's files: a link planted in it is replaced, never written through.
+    outputs = Outputs(outdir / "conditions.csv", follow_links=False)
     with outputs:
         for c in design.conditions:
             with outputs.open(outdir / spec_file_name(c)) as f:

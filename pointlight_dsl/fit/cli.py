@@ -306,12 +306,14 @@ def _position_rms(resid: np.ndarray, markers: int, dims: int) -> float:
 
 
 def _write(args, r: dict) -> None:
+    from ..backends.escape.toml import comment_text as one_line_text
     from .plot import svg
 
     cycles_held = (r["frames"] - 1) / float(S.SIG.format(r["period"]))
     parts = S.SpecParts(
         name=r["name"],
-        title=f"Fitted from {Path(r['rec'].source).name}",
+        # A title is one line: a newline in the file name is shown, not kept.
+        title=f"Fitted from {one_line_text(Path(r['rec'].source).name)}",
         period_frames=r["period"],
         # On the spot a display loops: whole cycles, the last frame left for the loop's first.
         cycles=max(1, math.floor(cycles_held + 1e-9)) if r["in_place"] else cycles_held,
@@ -321,7 +323,8 @@ def _write(args, r: dict) -> None:
         comments=comments(r),
     )
     text = S.spec_text(parts, r["rec"].markers, r["fit"], r["dims"], r["rec"].segments, r["center"], None if r["in_place"] else r["common"], in_place=r["in_place"])
-    with Outputs(None if args.output == "-" else Path(args.output)) as out:
+    asked = [Path(p) for p in (args.report, args.plot) if p]
+    with Outputs(None if args.output == "-" else Path(args.output), asked=tuple(asked)) as out:
         with out.open() as f:
             f.write(text.encode())
         if args.report:
