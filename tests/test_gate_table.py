@@ -110,6 +110,7 @@ ROWS: dict[str, Row] = {
     "terak-replay-mp4": Row({"stream": "s.tfs"}, lambda i, o: ["terak-replay", str(i["stream"]), "--format", "ops", "-o", str(o)], "file"),
     "build": Row({"spec": "lib/s.toml"}, lambda i, o: ["build", str(i["spec"].parent), "-j", "1", "-b", "csv", "--out", str(o)], "folder", member="d.csv"),
     "verify": Row({"spec": "lib/s.toml"}, lambda i, o: ["verify", str(o)], None),
+    "gallery": Row({"spec": "lib/s.toml"}, lambda i, o: ["gallery", str(i["spec"].parent), "--out", str(o)], "folder", member="index.html"),
 }
 # Commands that read and write no file of the user's: they print to standard output.
 NO_FILES = {"macros", "backends", "schema", "models", "manipulations"}
@@ -194,6 +195,10 @@ EXPECTED: dict[tuple[str, str], tuple[int, str]] = {
     ("build", "device_input/spec"): (2, "no .toml or .json specs found"),
     # A build names each spec's outputs after its path: a control character there is refused.
     ("build", "control_name"): (2, "a control character in the spec's path"),
+    # The gallery: like a build, the library's folder is not the site's, and only regular files are specs.
+    ("gallery", "out_is_input"): (2, "the site's folder is the library's own"),
+    ("gallery", "fifo_input/spec"): (2, "no .toml or .json specs found"),
+    ("gallery", "device_input/spec"): (2, "no .toml or .json specs found"),
     # verify after the spec was renamed: the manifest's spec is gone, the stranger not built (each one line).
     ("verify", "control_name"): (2, "spec is gone"),
 }
@@ -321,7 +326,7 @@ def _onto_input(name: str, row: Row, inputs: dict[str, Path], tmp: Path) -> Path
         inputs["conditions"].rename(moved)
         inputs["conditions"] = moved
         return tmp
-    if name == "build":
+    if name in ("build", "gallery"):
         return inputs["spec"].parent
     if name == "terak-replay":
         # The stream at the first frame's name (--format ops: the suffix does not say).

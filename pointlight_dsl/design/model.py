@@ -363,6 +363,9 @@ def condition_words(doc: dict, base: dict, labels: tuple[tuple[str, str], ...], 
     Neither names the condition's number, so that adding a level elsewhere
     leaves this condition's spec (and its build) as it was.
     """
+    from ..diagnostics import one_line
+
+    stem = one_line(stem)  # a file name may hold control characters; a title may not
     display = base.get("display") if isinstance(base.get("display"), dict) else {}
     levels = ", ".join(f"{f} {lab}" for f, lab in labels)
     title = f"{display.get('title') or doc.get('title') or stem}: {levels}"

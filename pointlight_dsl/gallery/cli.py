@@ -22,15 +22,20 @@ def add_arguments(parser, command: str) -> None:
 
 
 def run(args, command: str) -> int:
+    from ..diagnostics import Diagnostic, SpecError
     from ..output import Outputs
     from . import pages
     from .collect import collect, files
 
     site = Path(args.out)
+    if site.exists() and not site.is_dir():
+        raise SpecError(Diagnostic("is not a folder: --out must be a folder", file=str(site)))
     gallery = collect(Path(args.dir), Path(args.build) if args.build else None, site)
     written = files(gallery, pages)
-    with Outputs(site / "index.html") as outputs:
+    # A folder's files: a link planted in it is replaced, never written through.
+    with Outputs(site / "index.html", follow_links=False) as outputs:
         for rel, data in written.items():
+            (site / rel).parent.mkdir(parents=True, exist_ok=True)
             with outputs.open(site / rel) as f:
                 f.write(data)
     size = sum(len(b) for b in written.values())

@@ -76,9 +76,13 @@ def collect(root: Path, build_dir: Path | None = None, site: Path | None = None)
     root = Path(root)
     if not root.is_dir():
         raise SpecError(Diagnostic("not a folder: pldc gallery shows a folder of specs and designs", file=str(root)))
+    if site is not None and (Path(site).resolve() == root.resolve() or Path(site).resolve() in root.resolve().parents):
+        raise SpecError(Diagnostic("the site's folder is the library's own or holds it: the site goes in a folder of its own", file=str(site)))
     files = discover(root, exclude=[p for p in (site, build_dir) if p is not None])
     inputs, errors, _ = design_build.library_inputs(root, files)
     built = _built(build_dir, site) if build_dir is not None else {}
+    if not files:
+        raise SpecError(Diagnostic("no .toml or .json specs found", file=str(root)))
     gallery = Gallery(root)
     by_design: dict[str, list[Card]] = {}
     parents: dict[str, Any] = {}
