@@ -28,16 +28,33 @@ loaded display.
 
 from __future__ import annotations
 
-from pathlib import Path
+TYPE_CHECKING = False  # typing.TYPE_CHECKING, without importing typing (a few ms at start-up)
 
 from ._version import __version__
-from .compiler.document import compile_file
-from .diagnostics import Diagnostic, SpecError
-from .evaluate import iter_positions, iter_visible, sample_times
-from .evaluate import visibility as _visibility
-from .evaluate import positions as _positions
-from .ir import Component, Display, Dot
-from .raster import PixelMapping
+
+if TYPE_CHECKING:
+    from pathlib import Path
+
+    from .diagnostics import Diagnostic, SpecError
+    from .ir import Component, Display, Dot
+
+# The public names that live in other modules, each imported when first
+# asked for (``pl.Display``, ``from pointlight_dsl import SpecError``): the
+# IR's and the diagnostics' dataclasses, and evaluation and raster with
+# numpy, would make `import pointlight_dsl` and `pldc --version` cost
+# several times a bare interpreter.
+_LAZY = {
+    "Component": "ir",
+    "Display": "ir",
+    "Dot": "ir",
+    "Diagnostic": "diagnostics",
+    "SpecError": "diagnostics",
+    "sample_times": "evaluate",
+    "iter_positions": "evaluate",
+    "iter_visible": "evaluate",
+    "PixelMapping": "raster",
+    "Design": "design.model",
+}
 
 __all__ = [
     "__version__",
@@ -69,6 +86,8 @@ def load(path: str | Path) -> Display:
     Raises `SpecError` whose ``diagnostics`` list every problem found, each
     with the file and the place in it (a JSON pointer such as /dot/2/x/0/freq).
     """
+    from .compiler.document import compile_file
+
     return compile_file(path).display
 
 
@@ -83,6 +102,8 @@ def positions(display: Display, fidelity: str = "exact"):
     the 1981 BASIC listing plots instead (single precision, pi = 3.1416,
     STEP 1/V accumulated in float32, so the frame count may differ).
     """
+    from .evaluate import positions as _positions
+
     return _positions(display, fidelity)
 
 
@@ -92,6 +113,8 @@ def visibility(display: Display, fidelity: str = "exact"):
     True everywhere for dots without visibility windows.  ``positions`` is
     NaN exactly where this is False.
     """
+    from .evaluate import visibility as _visibility
+
     return _visibility(display, fidelity)
 
 
@@ -114,11 +137,18 @@ def compile_condition(design, condition) -> Display:
 
 
 def __getattr__(name: str):
-    if name == "Design":  # imported when asked for, as the registries are
-        from .design.model import Design
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    import importlib
 
-        return Design
-    raise AttributeError(name)
+    value = getattr(importlib.import_module(f"{__name__}.{module}"), name)
+    globals()[name] = value  # asked once
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
 
 
 def compile(spec: str | Path, backend: str, output: str | Path, quiet: bool = True, **options) -> list[Path]:
@@ -128,7 +158,10 @@ def compile(spec: str | Path, backend: str, output: str | Path, quiet: bool = Tr
     underscores: ``lossless=True``, ``dialect="gwbasic"``).  Nothing is
     written unless the whole job succeeds.
     """
+    from pathlib import Path
+
     from . import backends
+    from .compiler.document import compile_file
     from .output import Outputs
 
     compiled = compile_file(spec)

@@ -7,24 +7,20 @@ written atomically (see output.py).
 
 from __future__ import annotations
 
-import argparse
-import importlib
-import json
 import os
 import sys
-import traceback
-from pathlib import Path
-from typing import Sequence
+TYPE_CHECKING = False  # typing.TYPE_CHECKING, without importing typing (a few ms at start-up)
 
-from . import backends as backend_registry
 from ._version import __version__
-from .compiler.document import DEFAULT_MAX_SAMPLES, MAX_SAMPLES_ENV, compile_file
-from .compiler.expand import spec_document
-from .diagnostics import Diagnostic, SpecError
-from .ir import to_json
-from .spec.limits import add_output_cap, apply_output_cap
-from .spec.macros import MACROS
-from .output import Outputs
+
+# Nothing else is imported here: each command imports what it needs (the
+# compiler, numpy, the backends, jsonschema) when it runs, so that `pldc
+# --version` and `pldc --help` cost about a bare interpreter.
+if TYPE_CHECKING:
+    import argparse
+    from typing import Sequence
+
+    from .diagnostics import Diagnostic
 
 # Commands implemented in their own modules, imported only when used.  Each
 # module has add_arguments(parser, command) and run(args, command) -> int.
@@ -56,12 +52,11 @@ COMMANDS = {
 def main(argv: Sequence[str] | None = None) -> int:
     """Run pldc with ``argv`` (default sys.argv[1:]); return the exit status."""
     argv = list(sys.argv[1:] if argv is None else argv)
-    _terminate_like_ctrl_c()
+    if argv[:1] == ["--version"]:  # what argparse's version action prints, without argparse's imports
+        print(f"pldc {__version__}")
+        return 0
     try:
         return _dispatch(argv)
-    except SpecError as e:
-        _print_diagnostics(e.diagnostics)
-        return 2
     except SystemExit as e:  # argparse: --help (0) or a bad option (2)
         return e.code if isinstance(e.code, int) else 2
     except KeyboardInterrupt as e:
@@ -75,8 +70,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         except OSError:
             pass
         return 0
-    except Exception as e:  # pragma: no cover - the last resort
+    except Exception as e:
+        from .diagnostics import SpecError
+
+        if isinstance(e, SpecError):
+            _print_diagnostics(e.diagnostics)
+            return 2
+        # The last resort.
         if os.environ.get("PLDC_DEBUG"):
+            import traceback
+
             traceback.print_exc()
         print(f"pldc: internal error: {type(e).__name__}: {e} (set PLDC_DEBUG=1 for a traceback)", file=sys.stderr)
         return 1
@@ -106,10 +109,15 @@ def _print_diagnostics(diags: Sequence[Diagnostic]) -> None:
         print(str(d), file=sys.stderr)
 
 
+DESCRIPTION = "Compile point-light display specs (TOML or JSON) into stimuli."
+
+
 def _top_parser() -> argparse.ArgumentParser:
+    import argparse
+
     p = argparse.ArgumentParser(
         prog="pldc",
-        description="Compile point-light display specs (TOML or JSON) into stimuli.",
+        description=DESCRIPTION,
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog="commands:\n" + "\n".join(f"  {name:<14}{summary}" for name, summary in COMMANDS.items()),
     )
@@ -118,20 +126,44 @@ def _top_parser() -> argparse.ArgumentParser:
     return p
 
 
+def top_help() -> str:
+    """What ``_top_parser().format_help()`` gives, written out so that ``pldc
+    --help`` does not import argparse and the re module (a bare interpreter's
+    cost again); tests/test_startup.py checks that the two agree."""
+    commands = "\n".join(f"  {name:<14}{summary}" for name, summary in COMMANDS.items())
+    return (
+        "usage: pldc [-h] [--version] COMMAND\n\n"
+        f"{DESCRIPTION}\n\n"
+        "positional arguments:\n  COMMAND     one of the commands below\n\n"
+        "options:\n  -h, --help  show this help message and exit\n  --version   show program's version number and exit\n\n"
+        f"commands:\n{commands}\n"
+    )
+
+
 def _dispatch(argv: list[str]) -> int:
     if not argv:
-        _top_parser().print_help(sys.stderr)
+        sys.stderr.write(top_help())
         return 2
-    if argv[0] in ("-h", "--help", "--version"):
+    if argv[0] in ("-h", "--help"):
+        sys.stdout.write(top_help())
+        return 0
+    if argv[0] == "--version":
         _top_parser().parse_args(argv)
         return 0
+    import argparse
+
     command, rest = argv[0], argv[1:]
+    _terminate_like_ctrl_c()
+    from .diagnostics import Diagnostic, SpecError
+
     if command not in COMMANDS:
         from .diagnostics import did_you_mean
 
         raise SpecError(Diagnostic(f"unknown command '{command}' (commands: {', '.join(COMMANDS)})", file="pldc", hint=did_you_mean(command, COMMANDS)))
     parser = argparse.ArgumentParser(prog=f"pldc {command}", description=COMMANDS[command])
     if command in EXTERNAL_COMMANDS:
+        import importlib
+
         module = importlib.import_module(EXTERNAL_COMMANDS[command][0])
         module.add_arguments(parser, command)
         return module.run(parser.parse_args(rest), command)
@@ -139,6 +171,8 @@ def _dispatch(argv: list[str]) -> int:
 
 
 def _add_max_samples(parser: argparse.ArgumentParser) -> None:
+    from .spec.limits import DEFAULT_MAX_SAMPLES, MAX_SAMPLES_ENV, add_output_cap
+
     parser.add_argument(
         "--max-samples",
         type=int,
@@ -150,6 +184,9 @@ def _add_max_samples(parser: argparse.ArgumentParser) -> None:
 
 
 def _compile(path: str, args: argparse.Namespace, show_warnings: bool = True):
+    from .compiler.document import compile_file
+    from .spec.limits import apply_output_cap
+
     apply_output_cap(args)
     compiled = compile_file(path, getattr(args, "max_samples", None))
     if show_warnings:
@@ -158,6 +195,13 @@ def _compile(path: str, args: argparse.Namespace, show_warnings: bool = True):
 
 
 def _cmd_compile(parser: argparse.ArgumentParser, rest: list[str]) -> int:
+    import argparse
+    from pathlib import Path
+
+    from . import backends as backend_registry
+    from .diagnostics import Diagnostic, SpecError
+    from .output import Outputs
+
     parser.epilog = "pldc compile --backend NAME --help lists that backend's own options"
     parser.add_argument("spec", help="the spec file (.toml or .json)")
     parser.add_argument("--backend", "-b", required=True, help=f"one of: {', '.join(backend_registry.BACKENDS)}")
@@ -197,6 +241,8 @@ def _cmd_compile(parser: argparse.ArgumentParser, rest: list[str]) -> int:
 
 def spec_files(paths: Sequence[str]) -> list[str]:
     """Spec files named, or found under the folders named, in a stable order."""
+    from pathlib import Path
+
     from .build import discover
 
     found = []
@@ -209,6 +255,8 @@ def spec_files(paths: Sequence[str]) -> list[str]:
 
 
 def _cmd_check(parser: argparse.ArgumentParser, rest: list[str]) -> int:
+    from .diagnostics import Diagnostic, SpecError
+
     parser.add_argument("paths", nargs="+", metavar="SPEC_OR_DIR")
     parser.add_argument("--strict", action="store_true", help="treat warnings as errors")
     _add_max_samples(parser)
@@ -240,6 +288,10 @@ def _print_compiled(parser: argparse.ArgumentParser, rest: list[str], render) ->
     parser.add_argument("-o", "--output", help="write to this file instead of standard output")
     _add_max_samples(parser)
     args = parser.parse_args(rest)
+    from pathlib import Path
+
+    from .output import Outputs
+
     text = render(_compile(args.spec, args).display)
     with Outputs(None if args.output in (None, "-") else Path(args.output), inputs=(args.spec,)) as out, out.open() as f:
         f.write(text.encode())
@@ -247,16 +299,24 @@ def _print_compiled(parser: argparse.ArgumentParser, rest: list[str], render) ->
 
 
 def _cmd_ir(parser: argparse.ArgumentParser, rest: list[str]) -> int:
+    import json
+
+    from .ir import to_json
+
     return _print_compiled(parser, rest, lambda display: json.dumps(to_json(display), indent=2) + "\n")
 
 
 def _cmd_expand(parser: argparse.ArgumentParser, rest: list[str]) -> int:
     import tomli_w
 
+    from .compiler.expand import spec_document
+
     return _print_compiled(parser, rest, lambda display: tomli_w.dumps(spec_document(display)))
 
 
 def _cmd_macros(parser: argparse.ArgumentParser, rest: list[str]) -> int:
+    from .spec.macros import MACROS
+
     parser.parse_args(rest)
     lines = []
     for m in MACROS.values():
@@ -272,6 +332,8 @@ def _cmd_macros(parser: argparse.ArgumentParser, rest: list[str]) -> int:
 
 
 def _cmd_backends(parser: argparse.ArgumentParser, rest: list[str]) -> int:
+    from . import backends as backend_registry
+
     parser.parse_args(rest)
     for b in backend_registry.BACKENDS.values():
         print(f"{b.name:<7}{b.suffix:<6}{b.summary}")

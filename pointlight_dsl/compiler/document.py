@@ -29,16 +29,12 @@ from .checks import Group, check_display
 from ..columns import columns
 from ..diagnostics import Diagnostic, SpecError, pointer, short
 from ..spec.fastcheck import validate_document
-from ..spec.limits import MAX_COMPONENTS, MAX_MACRO_CALLS, guarded
+from ..spec.limits import DEFAULT_MAX_SAMPLES, MAX_COMPONENTS, MAX_MACRO_CALLS, MAX_SAMPLES_ENV, guarded  # noqa: F401 (the samples cap is documented here)
 from ..spec.macros import MACROS
 from ..spec.schema import MAX_ITEMS
 from ..spec.calls import CallSyntaxError, angle_cycles, call_to_table, parse_calls
 from ..spec.parser import Source, check_finite, parse_document, read_source, validate_macro_call
 
-# frames x dots above this is refused before any work: 20 million samples is
-# over 4 hours of 20 dots at 60 Hz, and 640 MB of positions as float64.
-DEFAULT_MAX_SAMPLES = 20_000_000
-MAX_SAMPLES_ENV = "PLDC_MAX_SAMPLES"
 DISPLAY_MANIPULATIONS = ("display", "manipulations")
 
 

@@ -55,6 +55,11 @@ SPEC_BYTES = Cap("input file size", "PLDC_MAX_INPUT_BYTES", 1024 * 1024)
 OUTPUT_BYTES = Cap("output size", "PLDC_MAX_OUTPUT_BYTES", 2_000_000_000)
 MEMORY_BYTES = Cap("memory", "PLDC_MAX_MEMORY_BYTES", 1_000_000_000)
 
+# frames x dots above this is refused before any work: 20 million samples is
+# over 4 hours of 20 dots at 60 Hz, and 640 MB of positions as float64.
+DEFAULT_MAX_SAMPLES = 20_000_000
+MAX_SAMPLES_ENV = "PLDC_MAX_SAMPLES"
+
 # Nesting of lists and tables in a spec: the schema's deepest is 5.
 MAX_DEPTH = 32
 # Components of one dot's axis after macros: square(n=1000) gives 500.
