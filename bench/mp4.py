@@ -1,20 +1,29 @@
-"""How close `pldc --backend mp4` comes to the encoder's own speed.
+"""How close `pldc --backend mp4` comes to the encoder's own cost.
 
-    python bench/mp4.py [--repeat N] [--sizes 640x480,1920x1080] [--skip-matplotlib]
+    python bench/mp4.py [--repeat N] [--sizes 640x480,1920x1080] [--matplotlib]
+    python bench/mp4.py --presets
 
 For 13 dots with 3 harmonics per axis, 600 frames at 60 fps, at each size:
 
-  (a) pldc end to end: `pldc compile spec.toml --backend mp4` (in process,
-      spec parsing to finished file);
-  (b) the floor: the same frames, already rendered in memory, pushed
-      through the same ffmpeg with the same settings;
-  (c) the baseline a researcher would write: matplotlib FuncAnimation of a
-      scatter on black, saved with FFMpegWriter at the same x264 settings.
+  (a) pldc's whole process: `pldc compile spec.toml --backend mp4 --size WxH`
+      in a fresh interpreter (start-up, imports, parsing, checks, drawing,
+      the pipe, ffmpeg), as a user runs it;
+  (b) the encoder alone: the same ffmpeg encoding the same frames from a
+      raw file with the same settings.  The frames are pldc's own: its
+      lossless output (--lossless) decoded to raw grey; the settings are
+      the command line pldc gives ffmpeg, with the raw file as the input
+      instead of the pipe.  Both outputs are compared: the same bytes.
+  (c) with --matplotlib, the baseline a researcher would write: matplotlib
+      FuncAnimation of a scatter on black, saved with FFMpegWriter at the
+      same x264 settings (in this process).
 
-It prints (a)/(b) (goal <= 1.05) and (c)/(a), of the medians and of the
-fastest of --repeat runs; the runs are interleaved, so load from other
-processes hits all three alike.  Then render-only frames per second (no encoding) and peak
-memory of a fresh `pldc` process for the display and one ten times longer.
+(a) and (b) run back to back, in alternating order, --repeat times; it
+prints their medians (wall and CPU of the child processes, ffmpeg's
+included) and the ratio (a)/(b): the median of the back-to-back pairs'
+ratios, and of the medians (goal <= 1.3 at 640x480, <= 1.1 at 1920x1080),
+with the load average before and after.  Then render-only frames per second
+(no encoding) and peak memory of a fresh `pldc` process for the display and
+one ten times longer.  --presets instead compares x264 presets and CRFs.
 """
 
 from __future__ import annotations
@@ -33,7 +42,6 @@ from pathlib import Path
 
 import numpy as np
 
-from pointlight_dsl import cli
 from pointlight_dsl.backends import Job, default_options, mp4
 from pointlight_dsl.compiler.document import load
 from pointlight_dsl.evaluate import positions
@@ -71,21 +79,9 @@ def timed(fn, *args) -> tuple[float, float]:
     return wall, cpu
 
 
-def run_pldc(spec: Path, out: Path, size: str) -> None:
-    status = cli.main(["compile", str(spec), "--backend", "mp4", "-o", str(out), "--size", size, "--quiet"])
-    if status != 0:
-        raise SystemExit(f"pldc failed with status {status}")
-
-
 def plan_for(display, size: str, out: Path) -> mp4.Plan:
     job = Job(display, Outputs(out), default_options("mp4", size=size), quiet=True)
     return mp4.plan(job)
-
-
-def run_floor(frames: list[np.ndarray], settings: mp4.EncoderSettings, out: Path) -> None:
-    with mp4.Encoder(settings, out) as enc:
-        for block in frames:
-            enc.write(block)
 
 
 def encode_timed(frames: list[np.ndarray], settings: mp4.EncoderSettings, out: Path) -> tuple[float, float]:
@@ -222,14 +218,57 @@ def preset_study(display, size: str, repeat: int, tmp: Path) -> None:
         print(f"  {preset:<10} {crf:>3}  {t / medium[crf]:10.2f}  {size_b / 1024:9.0f}  {emax:14.3f} / {e99:.3f}  {dmax:17d} / {dmean:.4f}")
 
 
+# Child processes write and reuse bytecode, as an installed pldc does.
+ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+
+
+def pldc_command() -> list[str]:
+    script = Path(sys.executable).parent / "pldc"
+    if script.exists():
+        return [sys.executable, str(script)]
+    return [sys.executable, "-c", "import sys; sys.argv[0] = 'pldc'; from pointlight_dsl.cli import main_entry; main_entry()"]
+
+
+def run_child(cmd: list[str]) -> tuple[float, float]:
+    """Wall and CPU seconds (user + system, its children included) of one process."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    done = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=ENV)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if done.returncode != 0:
+        raise SystemExit(f"{' '.join(map(str, cmd))} failed ({done.returncode}): {done.stderr.decode()[-800:]}")
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+
+def encoder_from_file(display, spec: Path, size: str, raw: Path, out: Path) -> list[str]:
+    """The ffmpeg command pldc runs for this spec and size, reading ``raw`` instead of the pipe."""
+    from pointlight_dsl.spec.parser import read_source
+
+    job = Job(display, Outputs(out), default_options("mp4", size=size), source=read_source(spec), quiet=True)
+    cmd = mp4.plan(job).settings.command(out)
+    at = cmd.index("-i")
+    assert cmd[at + 1] == "-"
+    return cmd[: at + 1] + [str(raw)] + cmd[at + 2 :]
+
+
+def load_average() -> str:
+    try:
+        return " ".join(Path("/proc/loadavg").read_text().split()[:3])
+    except OSError:
+        return "?"
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--repeat", type=int, default=5, help="runs of each measurement (default 5)")
+    ap.add_argument("--repeat", type=int, default=7, help="runs of each measurement (default 7)")
     ap.add_argument("--sizes", default=None, help="default 640x480,1920x1080 (with --presets: 640x480)")
-    ap.add_argument("--skip-matplotlib", action="store_true")
+    ap.add_argument("--matplotlib", action="store_true", help="also time the matplotlib baseline (c)")
+    ap.add_argument("--no-memory", action="store_true", help="skip the peak-memory probe")
     ap.add_argument("--presets", action="store_true", help="instead: compare x264 presets and CRFs (time, size, centroid error)")
     args = ap.parse_args()
     args.sizes = args.sizes or ("640x480" if args.presets else "640x480,1920x1080")
+    pldc = pldc_command()
 
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
@@ -244,46 +283,58 @@ def main() -> None:
                 preset_study(display, size, args.repeat, tmp)
             return
 
-        # First, while this process is still small (children inherit nothing then).
-        size = args.sizes.split(",")[0]
-        short = memory(spec, tmp / "m.mp4", size)
-        long = memory(long_spec, tmp / "m.mp4", size)
-        print(f"\npeak memory at {size}, {display.frame_count} vs {10 * display.frame_count} frames (fresh process each):")
-        for key, label in (("maxrss_kb", "pldc process peak RSS"), ("traced_peak", "Python allocations peak"), ("ffmpeg_maxrss_kb", "ffmpeg peak RSS")):
-            unit = 1024 if key.endswith("_kb") else 1
-            a, b = short[key] * unit / 2**20, long[key] * unit / 2**20
-            print(f"  {label:<26} {a:8.1f} MiB  {b:8.1f} MiB  ratio {b / a:.3f}")
+        if not args.no_memory:  # first, while this process is still small
+            size = args.sizes.split(",")[0]
+            short = memory(spec, tmp / "m.mp4", size)
+            long = memory(long_spec, tmp / "m.mp4", size)
+            print(f"\npeak memory at {size}, {display.frame_count} vs {10 * display.frame_count} frames (fresh process each):")
+            for key, label in (("maxrss_kb", "pldc process peak RSS"), ("traced_peak", "Python allocations peak"), ("ffmpeg_maxrss_kb", "ffmpeg peak RSS")):
+                unit = 1024 if key.endswith("_kb") else 1
+                a, b = short[key] * unit / 2**20, long[key] * unit / 2**20
+                print(f"  {label:<26} {a:8.1f} MiB  {b:8.1f} MiB  ratio {b / a:.3f}")
 
+        goals = {"640x480": 1.3, "1920x1080": 1.1}
         for size in args.sizes.split(","):
-            plan = plan_for(display, size, tmp / "x.mp4")
-            s = plan.settings
-            frames = [b.copy() for b in mp4.blocks(display, plan)]
-            runs = {"a": [], "b": [], "c": []}  # (wall, cpu) per run
+            w, h = mp4.parse_size(size)
+            lossless, raw = tmp / "lossless.mkv", tmp / "frames.gray"
+            run_child(pldc + ["compile", str(spec), "--backend", "mp4", "-o", str(lossless), "--size", size, "--lossless", "--quiet"])
+            raw.write_bytes(decode_gray(lossless, w, h).tobytes())
+            assert raw.stat().st_size == display.frame_count * w * h
             jobs = {
-                "a": (run_pldc, spec, tmp / "a.mp4", size),
-                "b": (run_floor, frames, s, tmp / "b.mp4"),
-                "c": (run_matplotlib, display, plan, tmp / "c.mp4"),
+                "a": pldc + ["compile", str(spec), "--backend", "mp4", "-o", str(tmp / "a.mp4"), "--size", size, "--quiet"],
+                "b": encoder_from_file(display, spec, size, raw, tmp / "b.mp4"),
             }
+            for cmd in jobs.values():  # untimed: bytecode written, files in the cache
+                run_child(cmd)
+            load_before = load_average()
+            runs: dict[str, list[tuple[float, float]]] = {"a": [], "b": [], "c": []}
             for i in range(args.repeat):
-                # (a) and (b) back to back, in alternating order: each pair
-                # sees the same load from the rest of the machine.
-                for key in ("ab" if i % 2 == 0 else "ba") + ("" if args.skip_matplotlib else "c"):
-                    fn, *fargs = jobs[key]
-                    runs[key].append(timed(fn, *fargs))
-            del frames, jobs
-            wall = {k: [w for w, _ in v] for k, v in runs.items() if v}
+                for key in "ab" if i % 2 == 0 else "ba":
+                    runs[key].append(run_child(jobs[key]))
+                if args.matplotlib:
+                    plan = plan_for(display, size, tmp / "c.mp4")
+                    runs["c"].append(timed(run_matplotlib, display, plan, tmp / "c.mp4"))
+            load_after = load_average()
+            same = (tmp / "a.mp4").read_bytes() == (tmp / "b.mp4").read_bytes()
+            raw.unlink()
+            wall = {k: [t for t, _ in v] for k, v in runs.items() if v}
             cpu = {k: [c for _, c in v] for k, v in runs.items() if v}
             med = {k: statistics.median(v) for k, v in wall.items()}
             pair = statistics.median(a / b for a, b in zip(wall["a"], wall["b"]))
-            print(f"\n{size}  ({s.codec} -preset {s.preset} -crf {s.crf:g}, {s.pix_fmt_in} -> {s.pix_fmt_out}; {args.repeat} runs each)")
-            names = {"a": "(a) pldc end to end", "b": "(b) encoder floor", "c": "(c) matplotlib baseline"}
+            print(f"\n{size}  ({args.repeat} runs each; load average {load_before} before, {load_after} after)")
+            names = {"a": "(a) pldc, whole process", "b": "(b) ffmpeg from raw file", "c": "(c) matplotlib baseline"}
             for k in wall:
-                print(f"  {names[k]:<24} wall {med[k]:7.3f} s (median; runs {', '.join(f'{t:.2f}' for t in wall[k])})   cpu {statistics.median(cpu[k]):6.2f} s")
-            print(f"  (a)/(b) = {pair:.3f} (median of back-to-back pairs; {min(wall['a']) / min(wall['b']):.3f} of fastest runs)   goal <= 1.05")
-            print(f"  (a)/(b) cpu = {statistics.median(cpu['a']) / statistics.median(cpu['b']):.3f} (pldc and ffmpeg together)")
+                print(f"  {names[k]:<26} wall {med[k]:7.3f} s (median; runs {', '.join(f'{t:.2f}' for t in wall[k])})   cpu {statistics.median(cpu[k]):6.2f} s")
+            goal = goals.get(size)
+            print(
+                f"  (a)/(b) = {pair:.3f} (median of back-to-back pairs; {med['a'] / med['b']:.3f} of the medians, "
+                f"{min(wall['a']) / min(wall['b']):.3f} of the fastest)" + (f"   goal <= {goal}" if goal else "")
+            )
+            print(f"  (a)/(b) cpu = {statistics.median(cpu['a']) / statistics.median(cpu['b']):.3f} (pldc and its ffmpeg against ffmpeg alone)")
+            print(f"  (a) and (b) wrote the same bytes: {'yes' if same else 'NO'}")
             if "c" in wall:
-                print(f"  (c)/(a) = {med['c'] / med['a']:.2f} (medians; {min(wall['c']) / min(wall['a']):.2f} of fastest runs)")
-            print(f"  render only: {render_only_fps(display, plan):,.0f} frames/s")
+                print(f"  (c)/(a) = {med['c'] / med['a']:.2f} (medians)")
+            print(f"  render only: {render_only_fps(display, plan_for(display, size, tmp / 'x.mp4')):,.0f} frames/s")
 
 
 if __name__ == "__main__":

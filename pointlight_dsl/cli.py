@@ -243,11 +243,11 @@ def spec_files(paths: Sequence[str]) -> list[str]:
     """Spec files named, or found under the folders named, in a stable order."""
     from pathlib import Path
 
-    from .build import discover
-
     found = []
     for p in paths:
         if Path(p).is_dir():
+            from .build import discover  # only for folders: the build machinery is heavy
+
             found.extend(str(f) for f in discover(Path(p)))
         else:
             found.append(p)

@@ -24,6 +24,7 @@ import subprocess
 import tempfile
 from dataclasses import dataclass, field
 from fractions import Fraction
+from functools import lru_cache
 from pathlib import Path
 from typing import Iterator
 
@@ -107,9 +108,7 @@ class EncoderSettings:
 
     def command(self, path: Path | str) -> list[str]:
         """The ffmpeg command line that encodes raw frames from stdin to ``path``."""
-        from imageio_ffmpeg import get_ffmpeg_exe
-
-        cmd = [get_ffmpeg_exe(), "-hide_banner", "-nostats", "-v", "error", "-y"]
+        cmd = [ffmpeg_exe(), "-hide_banner", "-nostats", "-v", "error", "-y"]
         cmd += ["-f", "rawvideo", "-pix_fmt", self.pix_fmt_in, "-s", f"{self.width_px}x{self.height_px}"]
         cmd += ["-r", str(self.frame_rate), "-i", "-", "-an", "-c:v", self.codec]
         if self.preset:
@@ -129,6 +128,34 @@ class EncoderSettings:
             cmd += ["-movflags", "+faststart"]  # index first: playback starts before download ends
         cmd += ["-f", self.container, str(path)]
         return cmd
+
+
+@lru_cache(maxsize=1)
+def ffmpeg_exe() -> str:
+    """The ffmpeg that imageio-ffmpeg bundles, found without running it.
+
+    ``imageio_ffmpeg.get_ffmpeg_exe`` proves the binary by running
+    ``ffmpeg -version`` once a process: a whole extra ffmpeg start for every
+    video pldc makes.  Where the bundled binary is (or IMAGEIO_FFMPEG_EXE
+    names one) it is used as it is: a broken one fails when the encoder
+    starts, with ffmpeg's own message.  Only otherwise is imageio-ffmpeg
+    asked to search (conda's, the system's), with its test.
+    """
+    exe = os.environ.get("IMAGEIO_FFMPEG_EXE")
+    if exe:
+        return exe
+    try:
+        from imageio_ffmpeg._definitions import FNAME_PER_PLATFORM, get_platform
+        from imageio_ffmpeg._utils import _get_bin_dir
+
+        bundled = os.path.join(_get_bin_dir(), FNAME_PER_PLATFORM[get_platform()])
+        if os.path.isfile(bundled) and os.access(bundled, os.X_OK):
+            return bundled
+    except (ImportError, AttributeError, KeyError, OSError, TypeError):
+        pass  # another imageio-ffmpeg layout: its own search
+    from imageio_ffmpeg import get_ffmpeg_exe
+
+    return get_ffmpeg_exe()
 
 
 class EncoderError(SpecError):

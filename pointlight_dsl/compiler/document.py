@@ -23,7 +23,6 @@ import numpy as np
 
 from . import figures as figs
 from .. import ir
-from . import manipulate
 from ..spec.apparatus import resolve_lengths
 from .checks import Group, check_display
 from ..columns import columns
@@ -130,12 +129,16 @@ def _compile_document(
                 errors.extend(found)
         errors.extend(figs.check_figure_spec(spec_fig, f, file))
         if "manipulations" in spec_fig:
+            from . import manipulate
+
             errors.extend(manipulate.check(spec_fig["manipulations"], ("figure", f, "manipulations"), file, check_tables=False)[1])
     meant = any(d.hint in ("did you mean 'dot'?", "did you mean 'figure'?") for d in errors)  # already says what is missing
     if "dot" not in doc and "figure" not in doc and not meant:
         errors.append(Diagnostic("a display needs at least one [[dot]] or [[figure]]", file=file, pointer=""))
     display_calls = doc["display"].get("manipulations") if isinstance(doc.get("display"), dict) else None
     if display_calls is not None:
+        from . import manipulate
+
         errors.extend(manipulate.check(display_calls, DISPLAY_MANIPULATIONS, file, check_tables=False)[1])
     if errors:
         raise SpecError(sorted(errors, key=_document_order))

@@ -19,11 +19,16 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass, replace
-from typing import Any, Callable, NamedTuple
+from typing import TYPE_CHECKING, Any, Callable, NamedTuple
 
 from .. import ir
 from ..diagnostics import Diagnostic, SpecError, did_you_mean, pointer
-from ..models import MODELS, Dot3D, Figure3D, ModelError
+
+if TYPE_CHECKING:
+    from ..models import Dot3D, Figure3D
+
+# The model registry is imported where a spec has a figure: a spec of plain
+# dots compiles without it.
 from ..spec.calls import CallSyntaxError, angle_cycles, call_to_table, parse_calls
 from ..spec.parser import validate_model_call
 
@@ -62,12 +67,12 @@ def manipulate_figure(
 
     Returns the figure with its new dots, and the record of what was applied.
     """
-    from .. import manipulations
-    from . import manipulate
-
     calls = spec.get("manipulations")
     if not calls:
         return figure, ()
+    from .. import manipulations
+    from . import manipulate
+
     at = tuple(int(p) if p.isdigit() else p for p in figure.pointer.strip("/").split("/")) + ("manipulations",)
     context = manipulations.Context(figure.name, at, figure.center, timebase.frame_count, timebase.samples_per_cycle, field, figure.segments, file)
     dots, applied = manipulate.apply(calls, figure.dots, context, check_tables=False)
@@ -91,12 +96,12 @@ def manipulate_display(
     the display uses them all).  The compiler regroups the result for its
     checks by dot name (``w.*`` with figure w).
     """
-    from .. import manipulations
-    from . import manipulate
-
     calls = meta.get("manipulations")
     if not calls:
         return dots, ()
+    from .. import manipulations
+    from . import manipulate
+
     context = manipulations.Context(
         None, ("display", "manipulations"), (field[0] / 2, field[1] / 2), timebase.frame_count, timebase.samples_per_cycle, field,
         tuple(seg for f in figures for seg in f.segments), file,
@@ -158,6 +163,8 @@ def model_table(model: Any, place: tuple, file: str | None) -> tuple[dict | None
     """A figure's model call as (table, the string it was written in or None, errors)."""
     if isinstance(model, dict):
         return model, None, []
+    from ..models import MODELS
+
     try:
         calls = parse_calls(model)
     except CallSyntaxError as e:
@@ -177,6 +184,8 @@ def model_table(model: Any, place: tuple, file: str | None) -> tuple[dict | None
 
 
 def build_model(table: dict, place: tuple, text: str | None, file: str | None) -> Figure3D:
+    from ..models import MODELS, ModelError
+
     model = MODELS[table["model"]]
 
     def error(param: str, message: str) -> SpecError:
@@ -249,6 +258,8 @@ def _three(values: Any, default: float = 0.0) -> tuple[float, float, float]:
 
 def inline_figure(spec: dict[str, Any], axes_of: Callable[[dict, int], tuple[list, list]]) -> Figure3D:
     """An inline group's dots in 3D; ``axes_of(dot_spec, j)`` gives a dot's x and y components (macros, phase applied)."""
+    from ..models import Dot3D, Figure3D
+
     dots = []
     for j, d in enumerate(spec["dot"]):
         x, y = axes_of(d, j)

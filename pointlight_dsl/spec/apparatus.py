@@ -187,14 +187,15 @@ def _length_places(doc: dict[str, Any]):
     """(path, degrees, setter) for each length written in degrees."""
     from .macros import MACROS
 
-    try:
-        from ..models import MODELS
-    except ImportError:  # an older layout without figure models
-        MODELS = {}
     dots = doc.get("dot")
     for i, dot in enumerate(dots if isinstance(dots, list) else []):
         yield from _dot_places(dot, ("dot", i), MACROS)
     figures = doc.get("figure")
+    if not figures:
+        return
+    # Only a spec with figures needs the model registry.
+    from ..models import MODELS
+
     for f, fig in enumerate(figures if isinstance(figures, list) else []):
         if not isinstance(fig, dict):
             continue

@@ -17,17 +17,17 @@ import tomllib
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
-from typing import Any, Iterator
-
-import jsonschema
+from typing import TYPE_CHECKING, Any, Iterator
 
 from ..diagnostics import Diagnostic, SpecError, did_you_mean, pointer, short
 from .limits import MAX_DEPTH, depth_exceeds, read_regular
 from .units import LENGTH_PATTERN
 from .calls import _ANGLE, ANGLE_UNITS, ANGLE_WORDS, _plural
 from .macros import MACROS
-from ..models import MODELS
 from .schema import ANGLE_PATTERN, DOT_NAME_PATTERN, NAME_PATTERN, TEXT_PATTERN, load_schema
+
+if TYPE_CHECKING:
+    import jsonschema
 
 SUFFIXES = (".toml", ".json")
 
@@ -201,22 +201,35 @@ def _non_finite_angles(doc: Any, file: str | None) -> list[Diagnostic]:
 
 def validate(doc: Any, file: str | None, schema: dict | None = None, at: tuple = ()) -> list[Diagnostic]:
     """Every schema problem in ``doc`` as a diagnostic, in document order."""
-    validator = _validator(schema)
+    schema_json = json.dumps(schema) if schema is not None else None
+    if _quick_check(schema_json)(doc):
+        return []  # valid: jsonschema (and its import) is needed only to explain problems
+    validator = _cached_validator(schema_json)
     diags: list[Diagnostic] = []
     for error in sorted(validator.iter_errors(doc), key=lambda e: [str(p) for p in e.absolute_path]):
         diags.extend(_explain(error, file, at))
     return _drop_implied_missing(_dedupe(diags))
 
 
-def _validator(schema: dict | None) -> jsonschema.protocols.Validator:
-    return _cached_validator(json.dumps(schema) if schema is not None else None)
+def _schema_of(schema_json: str | None) -> dict:
+    root = load_schema()
+    return {"$defs": root["$defs"], **json.loads(schema_json)} if schema_json else root
+
+
+@lru_cache(maxsize=8)
+def _quick_check(schema_json: str | None):
+    """The schema as a plain-Python predicate: True only where jsonschema finds nothing."""
+    from .quickschema import checker
+
+    found = checker(_schema_of(schema_json))
+    return found if found is not None else (lambda doc: False)
 
 
 @lru_cache(maxsize=8)
 def _cached_validator(schema_json: str | None) -> jsonschema.protocols.Validator:
-    root = load_schema()
-    schema = {"$defs": root["$defs"], **json.loads(schema_json)} if schema_json else root
-    return jsonschema.Draft202012Validator(schema)
+    import jsonschema
+
+    return jsonschema.Draft202012Validator(_schema_of(schema_json))
 
 
 def validate_macro_call(table: dict, file: str | None, at: tuple) -> list[Diagnostic]:
@@ -261,6 +274,8 @@ def _kind(value: Any) -> str:
 
 
 def _explain(error: jsonschema.ValidationError, file: str | None, at: tuple) -> list[Diagnostic]:
+    from ..models import MODELS
+
     path = at + tuple(error.absolute_path)
     where = pointer(path)
     v, inst, sch = error.validator, error.instance, error.schema

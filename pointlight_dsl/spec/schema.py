@@ -11,13 +11,14 @@ import json
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .units import LENGTH_PATTERN, is_length_param
 from .apparatus import SCHEMA as APPARATUS_SCHEMA
 from .macros import MACROS, Param
-from ..manipulations.schema import manipulation_call, manipulations_list
-from ..models import MODELS, ModelParam
+
+if TYPE_CHECKING:
+    from ..models import ModelParam
 
 # Patterns end in (?![\s\S]), "nothing follows", not in $: Python's $ also
 # matches before a final newline, and a name ending in one breaks CSV rows,
@@ -124,6 +125,8 @@ def _model_param_schema(p: ModelParam) -> dict[str, Any]:
 
 
 def _model_call() -> dict[str, Any]:
+    from ..models import MODELS
+
     branches = []
     for m in MODELS.values():
         props: dict[str, Any] = {"model": {"const": m.name}}
@@ -247,6 +250,10 @@ def _figure_defs() -> dict[str, Any]:
 
 def build_schema() -> dict[str, Any]:
     """The schema as a dict (deterministic)."""
+    # Here, not at the top: compiling reads the checked-in schema file
+    # (load_schema) and needs neither registry's schema builders.
+    from ..manipulations.schema import manipulation_call, manipulations_list
+
     positive = {"type": "number", "exclusiveMinimum": 0}
     units = {"type": "number", "minimum": -MAX_UNITS, "maximum": MAX_UNITS}
     text = {"type": "string", "pattern": TEXT_PATTERN, "maxLength": MAX_TEXT}
