@@ -91,8 +91,10 @@ def run_timed(cmd: list[str]) -> tuple[float, float]:
     return wall * 1000, cpu * 1000
 
 
-def modules_of(args: list[str]) -> str:
-    done = subprocess.run([sys.executable, "-c", PROBE, *args], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=ENV)
+def modules_of(args: list[str], cwd: str) -> str:
+    # Run from ``cwd``, not here: with -c the current folder comes first on
+    # sys.path, and a checkout's own package would shadow PYTHONPATH's.
+    done = subprocess.run([sys.executable, "-c", PROBE, *args], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=ENV, cwd=cwd)
     lines = [l for l in done.stderr.splitlines() if l.startswith("modules:")]
     return lines[-1].split(":", 1)[1].strip() if lines else "?"
 
@@ -128,7 +130,7 @@ def main() -> None:
                 wall[name].append(w)
                 cpu[name].append(c)
         load_after = Path("/proc/loadavg").read_text().split()[:3] if Path("/proc/loadavg").exists() else ["?"] * 3
-        imported = {name: modules_of(commands[name][len(pldc):]) for name in goals}
+        imported = {name: modules_of(commands[name][len(pldc) :], tmp) for name in goals}
     mw = {k: statistics.median(v) for k, v in wall.items()}
     mc = {k: statistics.median(v) for k, v in cpu.items()}
     print(f"startup of {' '.join(Path(w).name for w in pldc)} ({sys.executable}), median of {args.repeat} interleaved runs")

@@ -267,9 +267,7 @@ def _cmd_check(parser: argparse.ArgumentParser, rest: list[str]) -> int:
     bad = 0
     for f in files:
         try:
-            from .design.cli import check_path
-
-            warnings = check_path(f, args.max_samples)  # None: not a design
+            warnings = _check_design(f, args.max_samples)  # None: not a design
             if warnings is None:
                 warnings = _compile(f, args).warnings
             else:
@@ -280,6 +278,20 @@ def _cmd_check(parser: argparse.ArgumentParser, rest: list[str]) -> int:
             bad += 1
     print(f"pldc check: {len(files)} spec{'s' * (len(files) != 1)}, {bad} with problems", file=sys.stderr)
     return 2 if bad else 0
+
+
+def _check_design(path: str, max_samples: int | None):
+    """``design.cli.check_path``, for a file that may be a design: one whose
+    bytes hold the design's top key, or an escape that could spell it (the
+    design machinery is not imported for the specs of a plain check)."""
+    from .spec.parser import read_source
+
+    data = read_source(path).data
+    if b"pointlight_design" not in data and b"\\" not in data:
+        return None
+    from .design.cli import check_path
+
+    return check_path(path, max_samples)
 
 
 def _print_compiled(parser: argparse.ArgumentParser, rest: list[str], render) -> int:

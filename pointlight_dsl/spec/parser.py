@@ -9,7 +9,6 @@ languages inside strings (macro calls, angles with units) are in calls.py.
 
 from __future__ import annotations
 
-import hashlib
 import json
 import math
 import re
@@ -41,6 +40,8 @@ class Source:
 
     @property
     def sha256(self) -> str:
+        import hashlib  # OpenSSL's load, for the backends that record it
+
         return hashlib.sha256(self.data).hexdigest()
 
 

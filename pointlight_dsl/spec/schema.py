@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import json
 from functools import lru_cache
-from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -374,11 +373,19 @@ def schema_text() -> str:
 @lru_cache(maxsize=1)
 def installed_schema_text() -> str:
     """The schema file that ships with the package (or the source tree's)."""
-    shipped = resources.files("pointlight_dsl").joinpath("pointlight.schema.json")
-    if shipped.is_file():
-        return shipped.read_text(encoding="utf-8")
+    package = Path(__file__).resolve().parents[1]
+    # An installed package has the file beside its modules: read it as a
+    # plain file (importlib.resources would import zipfile and tempfile,
+    # a few milliseconds of every compile's start-up).
+    if (package / "pointlight.schema.json").is_file():
+        return (package / "pointlight.schema.json").read_text(encoding="utf-8")
     # Running from a source checkout (editable install): the file is at the top.
-    return (Path(__file__).resolve().parents[2] / "schema" / "pointlight.schema.json").read_text(encoding="utf-8")
+    checkout = package.parent / "schema" / "pointlight.schema.json"
+    if checkout.is_file():
+        return checkout.read_text(encoding="utf-8")
+    from importlib import resources  # a package inside a zip file
+
+    return resources.files("pointlight_dsl").joinpath("pointlight.schema.json").read_text(encoding="utf-8")
 
 
 @lru_cache(maxsize=1)
