@@ -9,7 +9,6 @@ more of them.  The CLI prints each as one line:
 
 from __future__ import annotations
 
-import difflib
 from dataclasses import dataclass
 from typing import Iterable, Sequence
 
@@ -66,6 +65,8 @@ def did_you_mean(word: str, choices: Iterable[str]) -> str | None:
     if not isinstance(word, str):
         return None
     choices = list(choices)
+    import difflib  # only when something is wrong
+
     close = difflib.get_close_matches(word, choices, n=1, cutoff=0.6)
     if not close:
         lowered = {c.lower(): c for c in choices}

@@ -144,14 +144,18 @@ def ffmpeg_exe() -> str:
     exe = os.environ.get("IMAGEIO_FFMPEG_EXE")
     if exe:
         return exe
-    try:
-        from imageio_ffmpeg._definitions import FNAME_PER_PLATFORM, get_platform
-        from imageio_ffmpeg._utils import _get_bin_dir
+    # The package's binaries folder holds the one ffmpeg of its platform's
+    # wheel; it is found without importing imageio_ffmpeg (which imports
+    # logging, subprocess helpers and importlib.resources: milliseconds).
+    import importlib.util
 
-        bundled = os.path.join(_get_bin_dir(), FNAME_PER_PLATFORM[get_platform()])
-        if os.path.isfile(bundled) and os.access(bundled, os.X_OK):
-            return bundled
-    except (ImportError, AttributeError, KeyError, OSError, TypeError):
+    try:
+        spec = importlib.util.find_spec("imageio_ffmpeg")
+        folders = list(spec.submodule_search_locations or ()) if spec is not None else []
+        found = [os.path.join(f, "binaries", n) for f in folders for n in sorted(os.listdir(os.path.join(f, "binaries"))) if n.startswith("ffmpeg-")]
+        if len(found) == 1 and os.path.isfile(found[0]) and os.access(found[0], os.X_OK):
+            return found[0]
+    except (ImportError, ValueError, OSError):
         pass  # another imageio-ffmpeg layout: its own search
     from imageio_ffmpeg import get_ffmpeg_exe
 

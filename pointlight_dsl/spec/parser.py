@@ -40,9 +40,13 @@ class Source:
 
     @property
     def sha256(self) -> str:
-        import hashlib  # OpenSSL's load, for the backends that record it
-
-        return hashlib.sha256(self.data).hexdigest()
+        try:
+            # The interpreter's own SHA-256: hashlib would first load OpenSSL
+            # (milliseconds of every mp4's start-up), for the same digest.
+            from _sha256 import sha256
+        except ImportError:
+            from hashlib import sha256
+        return sha256(self.data).hexdigest()
 
 
 def read_source(path: str | Path) -> Source:
