@@ -222,8 +222,19 @@ def normalise(display: Display) -> Display:
     """The canonical form of a display; positions are unchanged (to rounding)."""
     n = display.frame_count
     dots = []
+    # Thousands of dots often share their components (one macro call, its
+    # expansion shared): each shared tuple is normalised once.  Keyed by
+    # identity, which the dots keep alive for the whole loop.
+    axes: dict[int, tuple[float, tuple[Component, ...]]] = {}
+
+    def axis(components: tuple[Component, ...]) -> tuple[float, tuple[Component, ...]]:
+        found = axes.get(id(components))
+        if found is None:
+            found = axes[id(components)] = normalise_axis(components)
+        return found
+
     for dot in display.dots:
-        (dx, x), (dy, y) = normalise_axis(dot.x), normalise_axis(dot.y)
+        (dx, x), (dy, y) = axis(dot.x), axis(dot.y)
         center = (float(dot.center[0] + dx), float(dot.center[1] + dy))
         drift = (float(dot.drift_per_cycle[0]) + 0.0, float(dot.drift_per_cycle[1]) + 0.0)  # -0.0 -> 0.0
         visible = normalise_windows(dot.visible, n)

@@ -24,6 +24,7 @@ import numpy as np
 from . import figures as figs
 from .. import ir
 from ..spec.apparatus import resolve_lengths
+from . import walk
 from .checks import Group, check_display
 from ..columns import columns
 from ..diagnostics import Diagnostic, SpecError, pointer, short
@@ -98,6 +99,18 @@ def _compile_document(
         raise SpecError(
             Diagnostic("this is a design (a set of conditions), not a spec", file=file, pointer="/pointlight_design", hint="pldc design FILE --out DIR writes its specs")
         )
+    plain = walk.plain_dots(doc, file, _motion_tables)
+    if plain is not None:  # valid, and plain dots only: checked in one walk
+        doc, spec_dots, spec_figures, motions, figure_motions, models = doc, doc["dot"], [], plain, {}, {}
+    else:
+        doc, spec_dots, spec_figures, motions, figure_motions, models = _checked(doc, file)
+    meta = doc["display"]
+    return _compiled(doc, file, max_samples, spec_dots, spec_figures, motions, figure_motions, models, meta)
+
+
+def _checked(doc: dict[str, Any], file: str | None) -> tuple:
+    """Every check before the build, each its own walk: the path of specs
+    with figures, lengths in degrees, or problems (all of them reported)."""
     too_many = _count_calls(doc, file)
     if too_many:
         raise SpecError(too_many)  # too many to check one by one
@@ -142,7 +155,11 @@ def _compile_document(
         errors.extend(manipulate.check(display_calls, DISPLAY_MANIPULATIONS, file, check_tables=False)[1])
     if errors:
         raise SpecError(sorted(errors, key=_document_order))
-    meta = doc["display"]
+    return doc, spec_dots, spec_figures, motions, figure_motions, models
+
+
+def _compiled(doc, file, max_samples, spec_dots, spec_figures, motions, figure_motions, models, meta) -> tuple[ir.Display, list[Diagnostic]]:
+    errors: list[Diagnostic] = []
     field = tuple(float(v) for v in meta.get("field", (320, 240)))
     v, m = meta["samples_per_cycle"], meta["cycles"]
     endpoint = meta.get("endpoint", True)
@@ -326,6 +343,11 @@ def _dot(
 
 def _axes(spec: dict[str, Any], motion: list[tuple[dict, tuple, str | None]], file: str | None) -> tuple[list[ir.Component], list[ir.Component]]:
     """A dot's x and y components: its macros expanded, its own components, its phase applied."""
+    if len(motion) == 1 and "x" not in spec and "y" not in spec and not spec.get("phase"):
+        # One macro call and nothing else, as the dots of a lifetime display
+        # written out have: its (shared, frozen) expansion as it is.
+        table, place, text = motion[0]
+        return _expand(table, place, text, file)
     x: list[ir.Component] = []
     y: list[ir.Component] = []
     for table, place, text in motion:

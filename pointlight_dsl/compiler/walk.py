@@ -1,0 +1,85 @@
+"""The checks of a spec of plain dots in one walk over its dots.
+
+A spec of thousands of top-level dots (a limited-lifetime display written
+out, a dot cloud) used to be walked once a check: the calls counted, the
+lengths looked for, the schema's fast path, the motion strings, the
+windows, the names.  `plain_dots` does all of them in one pass per dot, and
+says None (take the full path) at the first thing that is not plainly
+valid, or that it does not handle (figures, display manipulations, lengths
+in degrees, a number that is not finite): the full path then finds and
+reports every problem exactly as before.  So the fast path never changes a
+diagnostic; it only spares the valid spec the walks.
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+from ..spec.fastcheck import dot_is_valid
+from ..spec.limits import MAX_MACRO_CALLS
+from ..spec.parser import _may_overflow_an_angle, validate
+from ..spec.schema import MAX_ITEMS
+
+
+def document_text(doc: Any) -> str | None:
+    """The document as json's C encoder writes it (None if it cannot): one
+    pass that shows whether any number is not finite and any string holds a
+    length in degrees."""
+    try:
+        return json.dumps(doc, default=str)
+    except (ValueError, TypeError, RecursionError):
+        return None
+
+
+def plain_dots(doc: dict[str, Any], file: str | None, motion_tables) -> dict[int, list] | None:
+    """Each top-level dot's motion tables (as ``motion_tables`` gives them), if
+    the whole document is valid and made of plain dots; None: check it the
+    long way."""
+    dots = doc.get("dot")
+    if "figure" in doc or not isinstance(dots, list) or not 0 < len(dots) <= MAX_ITEMS:
+        return None
+    meta = doc.get("display")
+    if not isinstance(meta, dict) or "manipulations" in meta:
+        return None
+    text = document_text(doc)
+    # NaN and infinities, an angle that overflows, a length in degrees
+    # ("2deg" needs [apparatus]): the long way says what to.
+    if text is None or "NaN" in text or "Infinity" in text or "deg" in text or _may_overflow_an_angle(text):
+        return None
+    # Everything but the dots against the schema, with the first dot standing in.
+    if not dot_is_valid(dots[0]) or validate({**doc, "dot": dots[:1]}, file):
+        return None
+    motions: dict[int, list] = {}
+    names: set[str] = set()
+    calls = 0
+    for i, dot in enumerate(dots):
+        if not dot_is_valid(dot):
+            return None
+        name = dot.get("name", f"dot{i + 1}")
+        if name in names:
+            return None
+        names.add(name)
+        motion = dot.get("motion", [])
+        for item in motion if isinstance(motion, list) else [motion]:
+            calls += item.count("(") if isinstance(item, str) else 1
+        if calls > MAX_MACRO_CALLS:
+            return None
+        tables, errors = motion_tables(motion, ("dot", i, "motion"), file)
+        if errors:
+            return None
+        motions[i] = tables
+        visible = dot.get("visible")
+        if visible is not None and not _windows_ok(visible):
+            return None
+    return motions
+
+
+def _windows_ok(visible: list) -> bool:
+    """Sorted, disjoint, non-empty windows (the schema has seen whole numbers >= 0)."""
+    end = None
+    for first, stop in visible:
+        if not (stop > first and (end is None or first >= end)):
+            return False
+        end = stop
+    return True
