@@ -7,8 +7,9 @@
     8 lanes over 6,000 frames, so that 8 dots are seen in every frame;
 (b) the same for 8 dots always visible over the same 6,000 frames: the same
     48,000 visible samples and the same csv rows.
-Reports the best time of each and the ratio (a)/(b) (goal <= 3: evaluation
-costs in proportion to visible samples, not dots x frames).
+Reports the best time of each and the ratio (a)/(b) (goal <= 1.5 of the CPU
+times: a visible sample should cost about the same however the dots are cut
+into lives).
 
 (c) walker compile time: a spec with one walker through compile_document,
     the model's caches cleared first so that the kinematics and the
@@ -96,7 +97,7 @@ def main() -> None:
     (wa, ca), (wb, cb) = best["a"], best["b"]
     print(f"  (a) {FRAMES // LIFE * LANES:,} dots of one {LIFE}-frame life each: {wa:7.3f} s wall, {ca:7.3f} s CPU ({rows_a:,} rows)")
     print(f"  (b) {LANES} dots always visible:              {wb:7.3f} s wall, {cb:7.3f} s CPU ({rows_b:,} rows)")
-    print(f"  ratio (a)/(b): {wa / wb:.2f}x wall, {ca / cb:.2f}x CPU (goal <= 3)")
+    print(f"  ratio (a)/(b): {wa / wb:.2f}x wall, {ca / cb:.2f}x CPU (goal <= 1.5)")
     print(f"walker compile, best of {max(args.repeat, 5)}:")
     for label, cold in (("cold (kinematics + harmonic projection)", True), ("warm (model cached)", False)):
         wall, cpu = walker_ms(max(args.repeat, 5), cold)

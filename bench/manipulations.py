@@ -12,7 +12,7 @@
       over the same 6,000 frames (the same 48,000 visible samples).
 
 It prints the medians and the fastest of --repeat interleaved runs and the
-ratio (a)/(b), goal <= 1.2, and how the time of (a) splits between
+ratio (a)/(b), goal <= 1.1 (medians), and how the time of (a) splits between
 compiling (the manipulation, normalisation, checks) and encoding.
 """
 
@@ -89,7 +89,7 @@ def main() -> None:
         print(f"(a) limited-lifetime walker, compile + mp4: median {ma:.2f} s, fastest {min(times_a):.2f} s")
         print(f"(b) 8 always-visible dots,   compile + mp4: median {mb:.2f} s, fastest {min(times_b):.2f} s")
         print(f"    of (a), compiling alone: median {statistics.median(compile_a):.2f} s")
-        print(f"(a)/(b): {ma / mb:.3f} of the medians, {min(times_a) / min(times_b):.3f} of the fastest (goal <= 1.2)")
+        print(f"(a)/(b): {ma / mb:.3f} of the medians, {min(times_a) / min(times_b):.3f} of the fastest (goal <= 1.1 of the medians)")
 
 
 if __name__ == "__main__":
