@@ -99,13 +99,14 @@ def _compile_document(
         raise SpecError(
             Diagnostic("this is a design (a set of conditions), not a spec", file=file, pointer="/pointlight_design", hint="pldc design FILE --out DIR writes its specs")
         )
-    plain = walk.plain_dots(doc, file, _motion_tables)
+    plain = walk.plain_dots(doc, file, _motion_tables, _expand)
     if plain is not None:  # valid, and plain dots only: checked in one walk
-        doc, spec_dots, spec_figures, motions, figure_motions, models = doc, doc["dot"], [], plain, {}, {}
+        (motions, axes), spec_dots, spec_figures, figure_motions, models = plain, doc["dot"], [], {}, {}
     else:
         doc, spec_dots, spec_figures, motions, figure_motions, models = _checked(doc, file)
+        axes = {}
     meta = doc["display"]
-    return _compiled(doc, file, max_samples, spec_dots, spec_figures, motions, figure_motions, models, meta)
+    return _compiled(doc, file, max_samples, spec_dots, spec_figures, motions, axes, figure_motions, models, meta)
 
 
 def _checked(doc: dict[str, Any], file: str | None) -> tuple:
@@ -158,7 +159,7 @@ def _checked(doc: dict[str, Any], file: str | None) -> tuple:
     return doc, spec_dots, spec_figures, motions, figure_motions, models
 
 
-def _compiled(doc, file, max_samples, spec_dots, spec_figures, motions, figure_motions, models, meta) -> tuple[ir.Display, list[Diagnostic]]:
+def _compiled(doc, file, max_samples, spec_dots, spec_figures, motions, axes, figure_motions, models, meta) -> tuple[ir.Display, list[Diagnostic]]:
     errors: list[Diagnostic] = []
     field = tuple(float(v) for v in meta.get("field", (320, 240)))
     v, m = meta["samples_per_cycle"], meta["cycles"]
@@ -185,7 +186,7 @@ def _compiled(doc, file, max_samples, spec_dots, spec_figures, motions, figure_m
             )
         names.setdefault(name, f"/dot/{i}")
         try:
-            dots.append(_dot(spec_dot, motions[i], i, name, field, file))
+            dots.append(_dot(spec_dot, motions[i], i, name, field, file, axes.get(i)))
             groups.append(Group(f"/dot/{i}", f"dot '{name}'", (len(dots) - 1,)))
         except SpecError as e:
             errors.extend(e.diagnostics)
@@ -325,9 +326,10 @@ def _check_reach(display: ir.Display, file: str | None) -> None:
 
 
 def _dot(
-    spec: dict[str, Any], motion: list[tuple[dict, tuple, str | None]], index: int, name: str, field: tuple[float, float], file: str | None
+    spec: dict[str, Any], motion: list[tuple[dict, tuple, str | None]], index: int, name: str, field: tuple[float, float], file: str | None,
+    axes: tuple | None = None,
 ) -> ir.Dot:
-    x, y = _axes(spec, motion, file)
+    x, y = axes if axes is not None else _axes(spec, motion, file)
     center = spec.get("center", (field[0] / 2, field[1] / 2))
     drift = spec.get("drift", (0.0, 0.0))
     visible = spec.get("visible")

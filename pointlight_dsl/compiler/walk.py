@@ -16,6 +16,8 @@ from __future__ import annotations
 import json
 from typing import Any
 
+from ..diagnostics import SpecError
+from ..spec.apparatus import resolve_lengths
 from ..spec.fastcheck import dot_is_valid
 from ..spec.limits import MAX_MACRO_CALLS
 from ..spec.parser import _may_overflow_an_angle, validate
@@ -32,8 +34,10 @@ def document_text(doc: Any) -> str | None:
         return None
 
 
-def plain_dots(doc: dict[str, Any], file: str | None, motion_tables) -> dict[int, list] | None:
-    """Each top-level dot's motion tables (as ``motion_tables`` gives them), if
+def plain_dots(doc: dict[str, Any], file: str | None, motion_tables, expand) -> tuple[dict[int, list], dict[int, tuple]] | None:
+    """Each top-level dot's motion tables (as ``motion_tables`` gives them),
+    and the x and y components of each dot that is one motion string and
+    nothing else (``expand`` of its call, done once a distinct string), if
     the whole document is valid and made of plain dots; None: check it the
     long way."""
     dots = doc.get("dot")
@@ -44,13 +48,20 @@ def plain_dots(doc: dict[str, Any], file: str | None, motion_tables) -> dict[int
         return None
     text = document_text(doc)
     # NaN and infinities, an angle that overflows, a length in degrees
-    # ("2deg" needs [apparatus]): the long way says what to.
-    if text is None or "NaN" in text or "Infinity" in text or "deg" in text or _may_overflow_an_angle(text):
+    # ("2deg" becomes field units by [apparatus]): the long way does them.
+    if text is None or "NaN" in text or "Infinity" in text or _may_overflow_an_angle(text):
         return None
+    if "deg" in text:  # angles, or lengths in degrees, which need [apparatus]
+        resolved, errors = resolve_lengths(doc, file)
+        if errors or resolved is not doc:
+            return None
     # Everything but the dots against the schema, with the first dot standing in.
     if not dot_is_valid(dots[0]) or validate({**doc, "dot": dots[:1]}, file):
         return None
     motions: dict[int, list] = {}
+    axes: dict[int, tuple] = {}
+    # Thousands of dots often share a handful of motion strings.
+    shared: dict[str, tuple[list, tuple | None]] = {}
     names: set[str] = set()
     calls = 0
     for i, dot in enumerate(dots):
@@ -65,14 +76,25 @@ def plain_dots(doc: dict[str, Any], file: str | None, motion_tables) -> dict[int
             calls += item.count("(") if isinstance(item, str) else 1
         if calls > MAX_MACRO_CALLS:
             return None
-        tables, errors = motion_tables(motion, ("dot", i, "motion"), file)
-        if errors:
-            return None
-        motions[i] = tables
+        alone = isinstance(motion, str) and "x" not in dot and "y" not in dot and "phase" not in dot
+        if alone and motion in shared:
+            motions[i], axes[i] = shared[motion]
+        else:
+            tables, errors = motion_tables(motion, ("dot", i, "motion"), file)
+            if errors:
+                return None
+            motions[i] = tables
+            if alone and len(tables) == 1:
+                try:
+                    # A problem (an angle out of range) is reported at its own dot by the long way.
+                    axes[i] = expand(*tables[0], file)
+                except SpecError:
+                    return None
+                shared[motion] = (tables, axes[i])
         visible = dot.get("visible")
         if visible is not None and not _windows_ok(visible):
             return None
-    return motions
+    return motions, axes
 
 
 def _windows_ok(visible: list) -> bool:
