@@ -19,6 +19,7 @@ compiling (the manipulation, normalisation, checks) and encoding.
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import tempfile
 import time
@@ -56,12 +57,18 @@ def steady_spec(folder: Path) -> str:
     return text
 
 
+CPU_TIMES: dict[Path, list[float]] = {}
+
+
 def run(spec: Path, out: Path) -> float:
-    t0 = time.perf_counter()
+    """Wall seconds; the CPU seconds (this process and ffmpeg) go to CPU_TIMES."""
+    c0, t0 = os.times(), time.perf_counter()
     status = cli.main(["compile", str(spec), "--backend", "mp4", "-o", str(out), "--size", "640x480", "--quiet"])
+    wall, c1 = time.perf_counter() - t0, os.times()
     if status != 0:
         raise SystemExit(f"pldc failed with status {status}")
-    return time.perf_counter() - t0
+    CPU_TIMES.setdefault(spec, []).append(sum(getattr(c1, k) - getattr(c0, k) for k in ("user", "system", "children_user", "children_system")))
+    return wall
 
 
 def main() -> None:
@@ -89,6 +96,8 @@ def main() -> None:
         print(f"(a) limited-lifetime walker, compile + mp4: median {ma:.2f} s, fastest {min(times_a):.2f} s")
         print(f"(b) 8 always-visible dots,   compile + mp4: median {mb:.2f} s, fastest {min(times_b):.2f} s")
         print(f"    of (a), compiling alone: median {statistics.median(compile_a):.2f} s")
+        ca, cb = statistics.median(CPU_TIMES[a]), statistics.median(CPU_TIMES[b])
+        print(f"    CPU (pldc and ffmpeg), medians: (a) {ca:.2f} s, (b) {cb:.2f} s, (a)/(b) {ca / cb:.3f}")
         print(f"(a)/(b): {ma / mb:.3f} of the medians, {min(times_a) / min(times_b):.3f} of the fastest (goal <= 1.1 of the medians)")
 
 
