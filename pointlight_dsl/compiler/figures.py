@@ -23,14 +23,13 @@ from typing import TYPE_CHECKING, Any, Callable, NamedTuple
 
 from .. import ir
 from ..diagnostics import Diagnostic, SpecError, did_you_mean, pointer
-
-if TYPE_CHECKING:
-    from ..models import Dot3D, Figure3D
+from ..spec.calls import CallSyntaxError, angle_cycles, call_to_table, parse_calls
+from ..spec.parser import validate_model_call
 
 # The model registry is imported where a spec has a figure: a spec of plain
 # dots compiles without it.
-from ..spec.calls import CallSyntaxError, angle_cycles, call_to_table, parse_calls
-from ..spec.parser import validate_model_call
+if TYPE_CHECKING:
+    from ..models import Dot3D, Figure3D
 
 Segment = tuple[str, str]
 
