@@ -7,24 +7,21 @@ written atomically (see output.py).
 
 from __future__ import annotations
 
-import argparse
-import importlib
-import json
 import os
 import sys
-import traceback
-from pathlib import Path
-from typing import Sequence
 
-from . import backends as backend_registry
+TYPE_CHECKING = False  # typing.TYPE_CHECKING, without importing typing (a few ms at start-up)
+
 from ._version import __version__
-from .compiler.document import DEFAULT_MAX_SAMPLES, MAX_SAMPLES_ENV, compile_file
-from .compiler.expand import spec_document
-from .diagnostics import Diagnostic, SpecError
-from .ir import to_json
-from .spec.limits import add_output_cap, apply_output_cap
-from .spec.macros import MACROS
-from .output import Outputs, gate
+
+# Nothing else is imported here: each command imports what it needs (the
+# compiler, numpy, the backends, jsonschema) when it runs, so that `pldc
+# --version` and `pldc --help` cost about a bare interpreter.
+if TYPE_CHECKING:
+    import argparse
+    from typing import Sequence
+
+    from .diagnostics import Diagnostic
 
 # Commands implemented in their own modules, imported only when used.  Each
 # module has add_arguments(parser, command) and run(args, command) -> int.
@@ -57,15 +54,18 @@ COMMANDS = {
 def main(argv: Sequence[str] | None = None) -> int:
     """Run pldc with ``argv`` (default sys.argv[1:]); return the exit status."""
     argv = list(sys.argv[1:] if argv is None else argv)
-    _terminate_like_ctrl_c()
+    if argv[:1] == ["--version"]:  # what argparse's version action prints, without argparse's imports
+        print(f"pldc {__version__}")
+        return 0
     try:
+        if not argv or argv[0] in ("-h", "--help"):
+            return _dispatch(argv)  # help reads and writes no file
+        from .output import gate
+
         # The gate: every file the command reads is an input no output may
         # replace, and every output it leaves unfinished is discarded.
         with gate():
             return _dispatch(argv)
-    except SpecError as e:
-        _print_diagnostics(e.diagnostics)
-        return 2
     except SystemExit as e:  # argparse: --help (0) or a bad option (2)
         return e.code if isinstance(e.code, int) else 2
     except KeyboardInterrupt as e:
@@ -79,8 +79,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         except OSError:
             pass
         return 0
-    except Exception as e:  # pragma: no cover - the last resort
+    except Exception as e:
+        from .diagnostics import SpecError
+
+        if isinstance(e, SpecError):
+            _print_diagnostics(e.diagnostics)
+            return 2
+        # The last resort.
         if os.environ.get("PLDC_DEBUG"):
+            import traceback
+
             traceback.print_exc()
         print(f"pldc: internal error: {type(e).__name__}: {e} (set PLDC_DEBUG=1 for a traceback)", file=sys.stderr)
         return 1
@@ -110,10 +118,15 @@ def _print_diagnostics(diags: Sequence[Diagnostic]) -> None:
         print(str(d), file=sys.stderr)
 
 
+DESCRIPTION = "Compile point-light display specs (TOML or JSON) into stimuli."
+
+
 def _top_parser() -> argparse.ArgumentParser:
+    import argparse
+
     p = argparse.ArgumentParser(
         prog="pldc",
-        description="Compile point-light display specs (TOML or JSON) into stimuli.",
+        description=DESCRIPTION,
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog="commands:\n" + "\n".join(f"  {name:<14}{summary}" for name, summary in COMMANDS.items()),
     )
@@ -122,20 +135,44 @@ def _top_parser() -> argparse.ArgumentParser:
     return p
 
 
+def top_help() -> str:
+    """What ``_top_parser().format_help()`` gives, written out so that ``pldc
+    --help`` does not import argparse and the re module (a bare interpreter's
+    cost again); tests/test_startup.py checks that the two agree."""
+    commands = "\n".join(f"  {name:<14}{summary}" for name, summary in COMMANDS.items())
+    return (
+        "usage: pldc [-h] [--version] COMMAND\n\n"
+        f"{DESCRIPTION}\n\n"
+        "positional arguments:\n  COMMAND     one of the commands below\n\n"
+        "options:\n  -h, --help  show this help message and exit\n  --version   show program's version number and exit\n\n"
+        f"commands:\n{commands}\n"
+    )
+
+
 def _dispatch(argv: list[str]) -> int:
     if not argv:
-        _top_parser().print_help(sys.stderr)
+        sys.stderr.write(top_help())
         return 2
-    if argv[0] in ("-h", "--help", "--version"):
+    if argv[0] in ("-h", "--help"):
+        sys.stdout.write(top_help())
+        return 0
+    if argv[0] == "--version":
         _top_parser().parse_args(argv)
         return 0
+    import argparse
+
     command, rest = argv[0], argv[1:]
+    _terminate_like_ctrl_c()
+    from .diagnostics import Diagnostic, SpecError
+
     if command not in COMMANDS:
         from .diagnostics import did_you_mean
 
         raise SpecError(Diagnostic(f"unknown command '{command}' (commands: {', '.join(COMMANDS)})", file="pldc", hint=did_you_mean(command, COMMANDS)))
     parser = argparse.ArgumentParser(prog=f"pldc {command}", description=COMMANDS[command])
     if command in EXTERNAL_COMMANDS:
+        import importlib
+
         module = importlib.import_module(EXTERNAL_COMMANDS[command][0])
         module.add_arguments(parser, command)
         return module.run(parser.parse_args(rest), command)
@@ -143,6 +180,8 @@ def _dispatch(argv: list[str]) -> int:
 
 
 def _add_max_samples(parser: argparse.ArgumentParser) -> None:
+    from .spec.limits import DEFAULT_MAX_SAMPLES, MAX_SAMPLES_ENV, add_output_cap
+
     parser.add_argument(
         "--max-samples",
         type=int,
@@ -154,12 +193,19 @@ def _add_max_samples(parser: argparse.ArgumentParser) -> None:
 
 
 def _compile(path: str, args: argparse.Namespace, show_warnings: bool = True):
+    from .compiler.document import compile_file
+    from .spec.limits import apply_output_cap
+
     apply_output_cap(args)
     compiled = compile_file(path, getattr(args, "max_samples", None))
     if show_warnings:
         _print_diagnostics(compiled.warnings)
     return compiled
 
+
+# A library's build configuration (build/config.py's CONFIG_NAME; named here so
+# that checking a spec does not import the build machinery).
+CONFIG_NAME = "pldc-build.toml"
 
 # The backend an output file's suffix asks for, when --backend is left out.
 SUFFIX_BACKENDS = {".csv": "csv", ".svg": "svg", ".mp4": "mp4", ".html": "html", ".bas": "basic", ".pas": "pascal", ".tfs": "terak", ".fb": "terak"}
@@ -169,6 +215,11 @@ FOREIGN_SUFFIXES = (".png", ".jpg", ".jpeg", ".gif", ".webp", ".bmp", ".tif", ".
 
 def backend_for_output(backend: str | None, output: str | None, file: str) -> str:
     """The backend to run: ``backend``, or the one ``output``'s suffix names; a contradiction is a SpecError."""
+    from pathlib import Path
+
+    from . import backends as backend_registry
+    from .diagnostics import Diagnostic, SpecError
+
     suffix = Path(output).suffix.lower() if output and output != "-" else ""
     implied = SUFFIX_BACKENDS.get(suffix)
     if backend is None:
@@ -193,7 +244,12 @@ def backend_for_output(backend: str | None, output: str | None, file: str) -> st
 
 
 def _cmd_compile(parser: argparse.ArgumentParser, rest: list[str]) -> int:
-    from .diagnostics import add_reporting, as_errors, report_lines
+    import argparse
+    from pathlib import Path
+
+    from . import backends as backend_registry
+    from .diagnostics import Diagnostic, SpecError, add_reporting, as_errors, report_lines
+    from .output import Outputs
 
     parser.epilog = "pldc compile --backend NAME --help lists that backend's own options; without --backend, -o's suffix chooses it"
     parser.add_argument("spec", help="the spec file (.toml or .json)")
@@ -246,11 +302,13 @@ def _cmd_compile(parser: argparse.ArgumentParser, rest: list[str]) -> int:
 
 def spec_files(paths: Sequence[str]) -> list[str]:
     """Spec files named, or found under the folders named, in a stable order."""
-    from .build import discover
+    from pathlib import Path
 
     found = []
     for p in paths:
         if Path(p).is_dir():
+            from .build import discover  # only for folders: the build machinery is heavy
+
             found.extend(str(f) for f in discover(Path(p)))
         else:
             found.append(p)
@@ -258,7 +316,9 @@ def spec_files(paths: Sequence[str]) -> list[str]:
 
 
 def _cmd_check(parser: argparse.ArgumentParser, rest: list[str]) -> int:
-    from .diagnostics import add_reporting, as_errors, report_lines
+    from pathlib import Path
+
+    from .diagnostics import Diagnostic, SpecError, add_reporting, as_errors, report_lines
 
     parser.add_argument("paths", nargs="+", metavar="SPEC_OR_DIR")
     add_reporting(parser)
@@ -267,7 +327,6 @@ def _cmd_check(parser: argparse.ArgumentParser, rest: list[str]) -> int:
     args = parser.parse_args(rest)
     werror = args.werror or args.strict
     files = spec_files(args.paths)
-    from .build.config import CONFIG_NAME
 
     # A library's build configuration is checked with the library (or when named).
     configs = [str(Path(p) / CONFIG_NAME) for p in args.paths if (Path(p) / CONFIG_NAME).is_file()]
@@ -286,9 +345,7 @@ def _cmd_check(parser: argparse.ArgumentParser, rest: list[str]) -> int:
             bad += 1
     for f in files:
         try:
-            from .design.cli import check_path
-
-            warnings = check_path(f, args.max_samples)  # None: not a design
+            warnings = _check_design(f, args.max_samples)  # None: not a design
             if warnings is None:
                 warnings = _compile(f, args, show_warnings=False).warnings
             if werror and warnings:
@@ -304,12 +361,30 @@ def _cmd_check(parser: argparse.ArgumentParser, rest: list[str]) -> int:
     return 2 if bad else 0
 
 
+def _check_design(path: str, max_samples: int | None):
+    """``design.cli.check_path``, for a file that may be a design: one whose
+    bytes hold the design's top key, or an escape that could spell it (the
+    design machinery is not imported for the specs of a plain check)."""
+    from .spec.parser import read_source
+
+    data = read_source(path).data
+    if b"pointlight_design" not in data and b"\\" not in data:
+        return None
+    from .design.cli import check_path
+
+    return check_path(path, max_samples)
+
+
 def _print_compiled(parser: argparse.ArgumentParser, rest: list[str], render) -> int:
     """Compile one spec and write ``render(display)`` to stdout or -o FILE."""
     parser.add_argument("spec")
     parser.add_argument("-o", "--output", help="write to this file instead of standard output")
     _add_max_samples(parser)
     args = parser.parse_args(rest)
+    from pathlib import Path
+
+    from .output import Outputs
+
     text = render(_compile(args.spec, args).display)
     with Outputs(None if args.output in (None, "-") else Path(args.output), inputs=(args.spec,)) as out, out.open() as f:
         f.write(text.encode())
@@ -317,16 +392,24 @@ def _print_compiled(parser: argparse.ArgumentParser, rest: list[str], render) ->
 
 
 def _cmd_ir(parser: argparse.ArgumentParser, rest: list[str]) -> int:
+    import json
+
+    from .ir import to_json
+
     return _print_compiled(parser, rest, lambda display: json.dumps(to_json(display), indent=2) + "\n")
 
 
 def _cmd_expand(parser: argparse.ArgumentParser, rest: list[str]) -> int:
     import tomli_w
 
+    from .compiler.expand import spec_document
+
     return _print_compiled(parser, rest, lambda display: tomli_w.dumps(spec_document(display)))
 
 
 def _cmd_macros(parser: argparse.ArgumentParser, rest: list[str]) -> int:
+    from .spec.macros import MACROS
+
     parser.parse_args(rest)
     lines = []
     for m in MACROS.values():
@@ -342,6 +425,8 @@ def _cmd_macros(parser: argparse.ArgumentParser, rest: list[str]) -> int:
 
 
 def _cmd_backends(parser: argparse.ArgumentParser, rest: list[str]) -> int:
+    from . import backends as backend_registry
+
     parser.parse_args(rest)
     for b in backend_registry.BACKENDS.values():
         print(f"{b.name:<7}{b.suffix:<6}{b.summary}")

@@ -334,3 +334,10 @@ def test_a_folder_that_omits_every_backend_is_not_missing_for_verify(tmp_path):
     report = build.build(lib, tmp_path / "out", progress=False, jobs=1)
     assert report.built == ["a/one.csv"]
     assert build.verify(tmp_path / "out", progress=False).problems == []
+
+
+def test_the_command_line_knows_the_configuration_file_by_its_name():
+    from pointlight_dsl import cli
+    from pointlight_dsl.build import config
+
+    assert cli.CONFIG_NAME == config.CONFIG_NAME

@@ -23,24 +23,20 @@ import numpy as np
 
 from . import figures as figs
 from .. import ir
-from . import manipulate
 from ..spec.apparatus import resolve_lengths
+from . import walk
 from ..spec import appearance as looks
 from ..spec.density import resolve_densities
 from .checks import Group, check_display
 from ..columns import columns
 from ..diagnostics import Diagnostic, SpecError, pointer, short
 from ..spec.fastcheck import validate_document
-from ..spec.limits import MAX_COMPONENTS, MAX_MACRO_CALLS, guarded
+from ..spec.limits import DEFAULT_MAX_SAMPLES, MAX_COMPONENTS, MAX_MACRO_CALLS, MAX_SAMPLES_ENV, guarded  # noqa: F401 (the samples cap is documented here)
 from ..spec.macros import MACROS
 from ..spec.schema import MAX_ITEMS
 from ..spec.calls import CallSyntaxError, angle_cycles, call_to_table, parse_calls
 from ..spec.parser import Source, check_finite, parse_document, read_source, validate_macro_call
 
-# frames x dots above this is refused before any work: 20 million samples is
-# over 4 hours of 20 dots at 60 Hz, and 640 MB of positions as float64.
-DEFAULT_MAX_SAMPLES = 20_000_000
-MAX_SAMPLES_ENV = "PLDC_MAX_SAMPLES"
 DISPLAY_MANIPULATIONS = ("display", "manipulations")
 
 
@@ -105,6 +101,19 @@ def _compile_document(
         raise SpecError(
             Diagnostic("this is a design (a set of conditions), not a spec", file=file, pointer="/pointlight_design", hint="pldc design FILE --out DIR writes its specs")
         )
+    plain = walk.plain_dots(doc, file, _motion_tables, _expand)
+    if plain is not None:  # valid, and plain dots only: checked in one walk
+        (motions, axes), spec_dots, spec_figures, figure_motions, models = plain, doc["dot"], [], {}, {}
+    else:
+        doc, spec_dots, spec_figures, motions, figure_motions, models = _checked(doc, file)
+        axes = {}
+    meta = doc["display"]
+    return _compiled(doc, file, max_samples, spec_dots, spec_figures, motions, axes, figure_motions, models, meta)
+
+
+def _checked(doc: dict[str, Any], file: str | None) -> tuple:
+    """Every check before the build, each its own walk: the path of specs
+    with figures, lengths in degrees, or problems (all of them reported)."""
     too_many = _count_calls(doc, file)
     if too_many:
         raise SpecError(too_many)  # too many to check one by one
@@ -139,16 +148,24 @@ def _compile_document(
                 errors.extend(found)
         errors.extend(figs.check_figure_spec(spec_fig, f, file))
         if "manipulations" in spec_fig:
+            from . import manipulate
+
             errors.extend(manipulate.check(spec_fig["manipulations"], ("figure", f, "manipulations"), file, check_tables=False)[1])
     meant = any(d.hint in ("did you mean 'dot'?", "did you mean 'figure'?") for d in errors)  # already says what is missing
     if "dot" not in doc and "figure" not in doc and not meant:
         errors.append(Diagnostic("a display needs at least one [[dot]] or [[figure]]", file=file, pointer=""))
     display_calls = doc["display"].get("manipulations") if isinstance(doc.get("display"), dict) else None
     if display_calls is not None:
+        from . import manipulate
+
         errors.extend(manipulate.check(display_calls, DISPLAY_MANIPULATIONS, file, check_tables=False)[1])
     if errors:
         raise SpecError(sorted(errors, key=_document_order))
-    meta = doc["display"]
+    return doc, spec_dots, spec_figures, motions, figure_motions, models
+
+
+def _compiled(doc, file, max_samples, spec_dots, spec_figures, motions, axes, figure_motions, models, meta) -> tuple[ir.Display, list[Diagnostic]]:
+    errors: list[Diagnostic] = []
     field = tuple(float(v) for v in meta.get("field", (320, 240)))
     appearance, dot_looks, figure_looks, monitor, errors = looks.appearance_of(doc, field, file)
     if errors:
@@ -177,7 +194,7 @@ def _compile_document(
             )
         names.setdefault(name, f"/dot/{i}")
         try:
-            dots.append(_dot(spec_dot, motions[i], i, name, field, file))
+            dots.append(_dot(spec_dot, motions[i], i, name, field, file, axes.get(i)))
             groups.append(Group(f"/dot/{i}", f"dot '{name}'", (len(dots) - 1,)))
         except SpecError as e:
             errors.extend(e.diagnostics)
@@ -320,9 +337,10 @@ def _check_reach(display: ir.Display, file: str | None) -> None:
 
 
 def _dot(
-    spec: dict[str, Any], motion: list[tuple[dict, tuple, str | None]], index: int, name: str, field: tuple[float, float], file: str | None
+    spec: dict[str, Any], motion: list[tuple[dict, tuple, str | None]], index: int, name: str, field: tuple[float, float], file: str | None,
+    axes: tuple | None = None,
 ) -> ir.Dot:
-    x, y = _axes(spec, motion, file)
+    x, y = axes if axes is not None else _axes(spec, motion, file)
     center = spec.get("center", (field[0] / 2, field[1] / 2))
     drift = spec.get("drift", (0.0, 0.0))
     visible = spec.get("visible")
@@ -338,6 +356,11 @@ def _dot(
 
 def _axes(spec: dict[str, Any], motion: list[tuple[dict, tuple, str | None]], file: str | None) -> tuple[list[ir.Component], list[ir.Component]]:
     """A dot's x and y components: its macros expanded, its own components, its phase applied."""
+    if len(motion) == 1 and "x" not in spec and "y" not in spec and not spec.get("phase"):
+        # One macro call and nothing else, as the dots of a lifetime display
+        # written out have: its (shared, frozen) expansion as it is.
+        table, place, text = motion[0]
+        return _expand(table, place, text, file)
     x: list[ir.Component] = []
     y: list[ir.Component] = []
     for table, place, text in motion:

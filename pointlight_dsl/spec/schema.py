@@ -9,17 +9,17 @@ from __future__ import annotations
 
 import json
 from functools import lru_cache
-from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .units import LENGTH_PATTERN, is_length_param
 from .apparatus import SCHEMA as APPARATUS_SCHEMA
 from .invariants import schema as invariant_schema
 from .appearance import DOT_SCHEMA as DOT_APPEARANCE_SCHEMA, SCHEMA as APPEARANCE_SCHEMA
 from .macros import MACROS, Param
-from ..manipulations.schema import manipulation_call, manipulations_list
-from ..models import MODELS, ModelParam
+
+if TYPE_CHECKING:
+    from ..models import ModelParam
 
 # Patterns end in (?![\s\S]), "nothing follows", not in $: Python's $ also
 # matches before a final newline, and a name ending in one breaks CSV rows,
@@ -126,6 +126,8 @@ def _model_param_schema(p: ModelParam) -> dict[str, Any]:
 
 
 def _model_call() -> dict[str, Any]:
+    from ..models import MODELS
+
     branches = []
     for m in MODELS.values():
         props: dict[str, Any] = {"model": {"const": m.name}}
@@ -251,6 +253,10 @@ def _figure_defs() -> dict[str, Any]:
 
 def build_schema() -> dict[str, Any]:
     """The schema as a dict (deterministic)."""
+    # Here, not at the top: compiling reads the checked-in schema file
+    # (load_schema) and needs neither registry's schema builders.
+    from ..manipulations.schema import manipulation_call, manipulations_list
+
     positive = {"type": "number", "exclusiveMinimum": 0}
     units = {"type": "number", "minimum": -MAX_UNITS, "maximum": MAX_UNITS}
     text = {"type": "string", "pattern": TEXT_PATTERN, "maxLength": MAX_TEXT}
@@ -375,11 +381,19 @@ def schema_text() -> str:
 @lru_cache(maxsize=1)
 def installed_schema_text() -> str:
     """The schema file that ships with the package (or the source tree's)."""
-    shipped = resources.files("pointlight_dsl").joinpath("pointlight.schema.json")
-    if shipped.is_file():
-        return shipped.read_text(encoding="utf-8")
+    package = Path(__file__).resolve().parents[1]
+    # An installed package has the file beside its modules: read it as a
+    # plain file (importlib.resources would import zipfile and tempfile,
+    # a few milliseconds of every compile's start-up).
+    if (package / "pointlight.schema.json").is_file():
+        return (package / "pointlight.schema.json").read_text(encoding="utf-8")
     # Running from a source checkout (editable install): the file is at the top.
-    return (Path(__file__).resolve().parents[2] / "schema" / "pointlight.schema.json").read_text(encoding="utf-8")
+    checkout = package.parent / "schema" / "pointlight.schema.json"
+    if checkout.is_file():
+        return checkout.read_text(encoding="utf-8")
+    from importlib import resources  # a package inside a zip file
+
+    return resources.files("pointlight_dsl").joinpath("pointlight.schema.json").read_text(encoding="utf-8")
 
 
 @lru_cache(maxsize=1)
