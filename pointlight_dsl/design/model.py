@@ -34,6 +34,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from .crossing import check_size, crossing
 from .paths import resolve, set_at, unescape
 from ..diagnostics import Diagnostic, SpecError, did_you_mean, pointer
 from ..spec.parser import Source, parse_document, read_source
@@ -44,9 +45,6 @@ FACTOR_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 # Columns that conditions files already have; a factor cannot take one.
 FIXED_COLUMNS = ("condition", "name", "spec")
 TEMPLATE_FIELDS = ("index", "design")
-# Far beyond any experiment (2 x 4 x 30 is 240); a crossing past it is refused
-# before any condition is made, so a typo cannot fill the memory.
-MAX_CONDITIONS = 10_000
 
 
 def design_schema() -> dict[str, Any]:
@@ -200,7 +198,11 @@ def design_from_source(source: Source, root: str | Path | None = None, compile_c
         raise SpecError(Diagnostic(f"not a design: a design starts with `{DESIGN_KEY} = 1`", file=file, pointer=""))
     if doc.get(DESIGN_KEY) != 1:
         raise SpecError(Diagnostic(f"unsupported design version {doc.get(DESIGN_KEY)!r}: this pldc reads `{DESIGN_KEY} = 1`", file=file, pointer=f"/{DESIGN_KEY}"))
-    errors = check_finite(doc, file) + validate(doc, file, design_schema())
+    # A well-formed [[exclude]] (non-empty tables) is checked here, not by
+    # the schema: 38,000 rules cost the schema validator a second.
+    excludes = doc.get("exclude")
+    plain = isinstance(excludes, list) and all(type(t) is dict and t for t in excludes)
+    errors = check_finite(doc, file) + validate({k: v for k, v in doc.items() if k != "exclude"} if plain else doc, file, design_schema())
     errors = [_design_words(d) for d in errors]
     if errors:
         raise SpecError(errors)
@@ -211,7 +213,8 @@ def design_from_source(source: Source, root: str | Path | None = None, compile_c
     factors = _factors(doc, base, file)
     template = doc.get("name", "{design}-{index}")
     _check_template(template, factors, file)
-    combos = _crossing(doc, factors, file)
+    combos = crossing(doc, factors, file)
+    check_size(base, len(combos), file)
     conditions = _conditions(doc, base, factors, combos, template, stem, file)
     design = Design(file, stem, base_path, base, factors, conditions, doc.get("title"), doc.get("description"))
     if compile_check:
@@ -348,45 +351,6 @@ def _check_template(template: str, factors: tuple[Factor, ...], file: str) -> No
             )
     if errors:
         raise SpecError(errors)
-
-
-def _crossing(doc: dict, factors: tuple[Factor, ...], file: str) -> list[tuple[int, ...]]:
-    """Level indices of every condition: full crossing, last factor fastest, less exclusions."""
-    total = 1
-    for f in factors:
-        total *= len(f.levels)
-    if total > MAX_CONDITIONS:
-        sizes = " x ".join(str(len(f.levels)) for f in factors)
-        raise SpecError(Diagnostic(f"{sizes} = {total:,} conditions is over the limit of {MAX_CONDITIONS:,}", file=file, pointer="/factor", hint="split the design into several files"))
-    combos: list[tuple[int, ...]] = [()]
-    for f in factors:
-        combos = [c + (j,) for c in combos for j in range(len(f.levels))]
-    by_name = {f.name: (k, f) for k, f in enumerate(factors)}
-    rules, errors = [], []
-    for e, table in enumerate(doc.get("exclude", [])):
-        rule = {}
-        for key, wanted in table.items():
-            place = pointer(("exclude", e, key))
-            if key not in by_name:
-                errors.append(Diagnostic(f"exclude names no factor '{key}' (factors: {', '.join(by_name)})", file=file, pointer=place, hint=did_you_mean(key, by_name)))
-                continue
-            k, f = by_name[key]
-            picks = set()
-            for w in wanted if isinstance(wanted, list) else [wanted]:
-                found = [j for j, lab in enumerate(f.labels) if lab == w or (not isinstance(w, str) and f.levels[j] == w and type(f.levels[j]) is type(w))]
-                if not found:
-                    errors.append(
-                        Diagnostic(f"factor '{key}' has no level {w!r} (labels: {', '.join(f.labels)})", file=file, pointer=place, hint=did_you_mean(str(w), f.labels))
-                    )
-                picks.update(found)
-            rule[k] = picks
-        rules.append(rule)
-    if errors:
-        raise SpecError(errors)
-    kept = [c for c in combos if not any(all(c[k] in picks for k, picks in rule.items()) for rule in rules)]
-    if not kept:
-        raise SpecError(Diagnostic(f"the exclusions leave none of the {len(combos)} conditions", file=file, pointer="/exclude"))
-    return kept
 
 
 def _conditions(doc, base, factors, combos, template, stem, file) -> tuple[Condition, ...]:

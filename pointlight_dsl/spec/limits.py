@@ -55,6 +55,16 @@ SPEC_BYTES = Cap("input file size", "PLDC_MAX_INPUT_BYTES", 1024 * 1024)
 OUTPUT_BYTES = Cap("output size", "PLDC_MAX_OUTPUT_BYTES", 2_000_000_000)
 MEMORY_BYTES = Cap("memory", "PLDC_MAX_MEMORY_BYTES", 1_000_000_000)
 
+# A design's size, estimated from its base before any condition is made:
+# conditions x the base's dots (each condition is a document and a display
+# in memory; 100 conditions of a 9,000-dot base were 720 MB), and conditions
+# x the base's samples (dots x frames; every condition is compiled and built).
+DESIGN_DOTS = Cap("design size (conditions x dots)", "PLDC_MAX_DESIGN_DOTS", 200_000)
+DESIGN_SAMPLES = Cap("design size (conditions x dots x frames)", "PLDC_MAX_DESIGN_SAMPLES", 500_000_000)
+# Dots of one compiled display, after its manipulations: mask and lifetime
+# multiply dots (lifetime makes one dot a life), and each IR dot is a few kB.
+DISPLAY_DOTS = Cap("compiled dots", "PLDC_MAX_DOTS", 50_000)
+
 # Nesting of lists and tables in a spec: the schema's deepest is 5.
 MAX_DEPTH = 32
 # Components of one dot's axis after macros: square(n=1000) gives 500.
