@@ -35,7 +35,7 @@ class Diagnostic:
         text = f"{place}: {self.severity}: {self.message}"
         if self.hint:
             text += f"; {self.hint}"
-        return text
+        return cut(text)
 
     def in_file(self, file: str | None) -> "Diagnostic":
         from dataclasses import replace
@@ -59,6 +59,20 @@ class SpecError(Exception):
         self.diagnostics = [d if d.file else d.in_file(file) for d in self.diagnostics]
         self.args = ("\n".join(str(d) for d in self.diagnostics),)
         return self
+
+
+# No diagnostic line is longer: a message quotes values and lists names, and
+# one that named every dot of a figure of a million lives was 1.4 MB.
+MAX_LINE = 1000
+
+
+def cut(text: str, limit: int = MAX_LINE) -> str:
+    """``text``, its middle cut out when it is over ``limit`` characters."""
+    if len(text) <= limit:
+        return text
+    keep = limit - len(f" [... {len(text):,} characters cut ...] ")
+    note = f" [... {len(text) - keep:,} characters cut ...] "
+    return text[: keep * 3 // 4] + note + text[len(text) - (keep - keep * 3 // 4) :]
 
 
 def did_you_mean(word: str, choices: Iterable[str]) -> str | None:

@@ -37,7 +37,9 @@ def check_display(display: ir.Display, file: str | None = None, groups: list[Gro
 
     def which(g: Group, hits: list[int]) -> str:
         # A figure's warning names the dots it is about.
-        return "" if len(g.dots) == 1 else f" (dot{'s' * (len(hits) != 1)} {', '.join(display.dots[k].name for k in hits)})"
+        # At most eight names: a figure of a million lives named them all in one 1.4 MB line.
+        names = ", ".join(display.dots[k].name for k in hits[:8]) + (f" and {len(hits) - 8:,} more" if len(hits) > 8 else "")
+        return "" if len(g.dots) == 1 else f" (dot{'s' * (len(hits) != 1)} {names})"
 
     cols = columns(display)
     nyquist = display.samples_per_cycle / 2

@@ -151,7 +151,7 @@ def _compile_document(
     n_frames = ir.frame_count(v, m, endpoint)
     if n_frames * len(spec_dots) > limit and not any("visible" in d for d in spec_dots):
         _too_many(n_frames, len(spec_dots), n_frames * len(spec_dots), limit, file)
-    timebase = figs.TimeBase(n_frames, float(v))
+    timebase = figs.TimeBase(n_frames, float(v), limit)
     applied: tuple[ir.Manipulation, ...] = ()
 
     # Dots and figures share one namespace.
@@ -195,7 +195,7 @@ def _compile_document(
             errors.extend(e.diagnostics)
             continue
         viewed = figure  # the edge-on check looks at the view, before any manipulation
-        figure, figure_applied = figs.manipulate_figure(figure, spec_fig, file, timebase, field)
+        figure, figure_applied = figs.manipulate_figure(figure, spec_fig, file, timebase, field, (len(dots), manipulate.shown(dots, n_frames)))
         applied += figure_applied
         compiled_figures.append((figure, figure3d, viewed))
         groups.append(Group(figure.pointer, f"figure '{name}'", tuple(range(len(dots), len(dots) + len(figure.dots)))))

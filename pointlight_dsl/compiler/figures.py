@@ -53,14 +53,18 @@ class TimeBase(NamedTuple):
 
     frame_count: int
     samples_per_cycle: float
+    max_samples: int | None = None  # the display's cap on visible samples
 
 
 def manipulate_figure(
-    figure: CompiledFigure, spec: dict[str, Any], file: str | None, timebase: TimeBase, field: tuple[float, float] = (320.0, 240.0)
+    figure: CompiledFigure, spec: dict[str, Any], file: str | None, timebase: TimeBase, field: tuple[float, float] = (320.0, 240.0),
+    others: tuple[int, int] = (0, 0),
 ) -> tuple[CompiledFigure, tuple[ir.Manipulation, ...]]:
     """Apply ``spec["manipulations"]`` to a figure, about ``figure.center``, after its view.
 
-    Returns the figure with its new dots, and the record of what was applied.
+    ``others``: (dots, visible samples) of the display made so far, counted
+    with the figure's against the caps.  Returns the figure with its new
+    dots, and the record of what was applied.
     """
     from .. import manipulations
     from . import manipulate
@@ -69,7 +73,10 @@ def manipulate_figure(
     if not calls:
         return figure, ()
     at = tuple(int(p) if p.isdigit() else p for p in figure.pointer.strip("/").split("/")) + ("manipulations",)
-    context = manipulations.Context(figure.name, at, figure.center, timebase.frame_count, timebase.samples_per_cycle, field, figure.segments, file)
+    context = manipulations.Context(
+        figure.name, at, figure.center, timebase.frame_count, timebase.samples_per_cycle, field, figure.segments, file,
+        max_samples=timebase.max_samples, other_dots=others[0], other_samples=others[1],
+    )
     dots, applied = manipulate.apply(calls, figure.dots, context, check_tables=False)
     names = {d.name for d in dots}
     # Segments whose ends a manipulation replaced (lifetime) no longer exist.
@@ -99,7 +106,7 @@ def manipulate_display(
         return dots, ()
     context = manipulations.Context(
         None, ("display", "manipulations"), (field[0] / 2, field[1] / 2), timebase.frame_count, timebase.samples_per_cycle, field,
-        tuple(seg for f in figures for seg in f.segments), file,
+        tuple(seg for f in figures for seg in f.segments), file, max_samples=timebase.max_samples,
     )
     return manipulate.apply(calls, dots, context, check_tables=False)
 

@@ -25,6 +25,12 @@ class Context:
     field: tuple[float, float]
     segments: tuple[tuple[str, str], ...] = ()
     file: str | None = None
+    # The caps a manipulation's result is counted against before it is made:
+    # visible samples (frames x dots) of the display, and the dots and samples
+    # of the display outside these dots (the top-level dots and earlier figures).
+    max_samples: int | None = None
+    other_dots: int = 0
+    other_samples: int = 0
 
     @property
     def prefix(self) -> str:
