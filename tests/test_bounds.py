@@ -142,3 +142,181 @@ def test_no_diagnostic_line_is_over_1000_characters():
     text = str(Diagnostic("x" * 5000 + "END", file="f.toml", pointer="/dot/0", hint="a hint"))
     assert len(text) == 1000 and text.startswith("f.toml:/dot/0: error: xxx") and text.endswith("END; a hint")
     assert "characters cut" in text
+
+
+# --------------------------------------------------------------------------
+# pldc fit: arrays from the rows present, caps, truncated recordings refused
+
+
+def _read(tmp_path: Path, name: str, data: bytes | str, **kw):
+    from pointlight_dsl.fit.recordings import read
+
+    path = tmp_path / name
+    path.write_bytes(data if isinstance(data, bytes) else data.encode())
+    return read(path, **kw)
+
+
+def test_a_40_byte_csv_cannot_ask_for_a_billion_frames(tmp_path):
+    with pytest.raises(SpecError, match="frames 0 to 1,000,000,000: 1,000,000,001 is over the cap of 1,000,000 frames"):
+        _read(tmp_path, "w.csv", "frame,a_x,a_y\n0,1,2\n1,2,3\n1000000000,3,4\n", rate_hz=60)
+
+
+def test_frames_mostly_gaps_are_refused_and_some_gaps_are_read(tmp_path):
+    with pytest.raises(SpecError, match="more than 99 in 100 frames would be gaps"):
+        _read(tmp_path, "w.csv", "frame,a_x,a_y\n0,1,2\n1,2,3\n5000,3,4\n", rate_hz=60)
+    rec = _read(tmp_path, "w.csv", "frame,a_x,a_y\n0,1,2\n1,2,3\n9,3,4\n", rate_hz=60)
+    assert rec.frames == 10
+
+
+def test_a_frame_of_1e19_is_an_error_with_its_line(tmp_path):
+    with pytest.raises(SpecError) as e:
+        _read(tmp_path, "l.csv", "frame,marker,x,y\n0,a,1,2\n1,a,2,3\n1e19,a,3,4\n", rate_hz=60)
+    (d,) = e.value.diagnostics
+    assert d.line == 4 and "frame 1e+19 is too large to be a frame number" in d.message
+
+
+def test_rows_and_columns_are_capped_while_read(tmp_path, monkeypatch):
+    monkeypatch.setenv("PLDC_MAX_FIT_ROWS", "100")
+    rows = "".join(f"{i},1,2\n" for i in range(200))
+    with pytest.raises(SpecError, match="rows: 101 is over the cap of 100"):
+        _read(tmp_path, "w.csv", "frame,a_x,a_y\n" + rows, rate_hz=60)
+    monkeypatch.setenv("PLDC_MAX_FIT_COLUMNS", "10")
+    with pytest.raises(SpecError, match="cells in a row: 20 is over the cap of 10"):
+        _read(tmp_path, "w.csv", ",".join(f"m{i}_x" for i in range(20)) + "\n", rate_hz=60)
+
+
+def test_a_recording_has_a_size_cap(tmp_path, monkeypatch):
+    monkeypatch.setenv("PLDC_MAX_RECORDING_BYTES", "1000")
+    with pytest.raises(SpecError, match="over the recording size cap"):
+        _read(tmp_path, "w.csv", "frame,a_x,a_y\n" + "0,1,2\n" * 400, rate_hz=60)
+
+
+def _flat_bvh(joints: int, frames: int = 2, lines_of_motion: int | None = None) -> str:
+    out = ["HIERARCHY", "ROOT hips", "{", "OFFSET 0 0 0", "CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation"]
+    for i in range(joints):
+        out += [f"JOINT j{i}", "{", f"OFFSET {i % 10} 1 0", "CHANNELS 3 Zrotation Xrotation Yrotation", "End Site", "{", "OFFSET 0 1 0", "}", "}"]
+    out += ["}", "MOTION", f"Frames: {frames}", "Frame Time: 0.0333"]
+    out += [" ".join(str((k * 7 + f) % 30) for k in range(6 + 3 * joints)) for f in range(frames if lines_of_motion is None else lines_of_motion)]
+    return "\n".join(out) + "\n"
+
+
+def test_a_bvh_of_100000_flat_joints_is_refused_before_pybvh(tmp_path):
+    with pytest.raises(SpecError) as e:
+        _read(tmp_path, "flat.bvh", _flat_bvh(100_000, frames=1))
+    (d,) = e.value.diagnostics
+    assert "joints and end sites (at least): 3,001 is over the cap of 3,000" in d.message and d.line is not None
+
+
+def test_a_bvh_with_fewer_frames_than_its_header_says_is_refused(tmp_path):
+    with pytest.raises(SpecError, match="the header says 30 frames but the file holds 20: it ends after frame 20"):
+        _read(tmp_path, "t.bvh", _flat_bvh(3, frames=30, lines_of_motion=20))
+    assert _read(tmp_path, "ok.bvh", _flat_bvh(3, frames=30)).frames == 30
+
+
+def _c3d(frames: int = 120, markers: int = 3) -> bytes:
+    import io
+    import warnings
+
+    import c3d
+    import numpy as np
+
+    w = c3d.Writer(point_rate=120.0, point_units="mm  ")
+    w.set_point_labels([f"m{i}" for i in range(markers)])
+    for k in range(frames):
+        pts = np.zeros((markers, 5), np.float32)
+        pts[:, 0] = 100 * np.cos(2 * np.pi * k / 120) + np.arange(markers) * 10
+        pts[:, 1] = 100 * np.sin(2 * np.pi * k / 120)
+        w.add_frames([(pts, np.zeros((0, 0), np.float32))])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        buf = io.BytesIO()
+        w.write(buf)
+    return buf.getvalue()
+
+
+def test_a_c3d_cut_in_half_is_refused_with_the_frame_where_it_ends(tmp_path):
+    data = _c3d()
+    assert _read(tmp_path, "good.c3d", data).frames == 120
+    with pytest.raises(SpecError) as e:
+        _read(tmp_path, "half.c3d", data[: len(data) // 2])
+    (d,) = e.value.diagnostics
+    assert d.pointer == "/POINT/FRAMES" and "the header says 120 frames but the file holds 42" in d.message
+    assert "it ends after frame 42" in d.message
+
+
+def test_a_c3d_header_claiming_phantom_frames_is_refused(tmp_path):
+    import struct
+
+    data = bytearray(_c3d())
+    data[8:10] = struct.pack("<H", 125)  # last frame: five more than written, inside the block's zero padding
+    with pytest.raises(SpecError, match="the header says 125 frames but the file holds 120"):
+        _read(tmp_path, "claim.c3d", bytes(data))
+
+
+def test_junk_c3d_files_are_exit_2_without_a_traceback_or_a_library_warning(tmp_path):
+    import os
+    import random
+    import subprocess
+    import sys
+
+    good = _c3d(frames=20)
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    rng = random.Random(24)
+    for k in range(12):
+        data = bytearray(good)
+        for _ in range(rng.choice([1, 4, 32])):  # bytes flipped anywhere, header and parameters too
+            data[rng.randrange(2, len(data))] = rng.randrange(256)
+        if k % 3 == 0:
+            data = data[: rng.randrange(512, len(data))]
+        (tmp_path / "j.c3d").write_bytes(bytes(data))
+        r = subprocess.run([sys.executable, "-m", "pointlight_dsl", "fit", "j.c3d", "-o", "j.toml", "-q"], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120)
+        assert r.returncode in (0, 2), r.stderr
+        assert "Traceback" not in r.stderr and "Warning" not in r.stderr and "internal error" not in r.stderr, r.stderr
+        if r.returncode == 2:
+            assert r.stderr.startswith("j.c3d"), r.stderr
+
+
+# --------------------------------------------------------------------------
+# terak-replay: estimated before any frame; hostile headers are messages
+
+
+def _tfs(tmp_path: Path, samples_per_cycle: int) -> Path:
+    import pointlight_dsl
+
+    spec = tmp_path / "s.toml"
+    spec.write_text(f'pointlight = 1\n[display]\nname = "g"\nsamples_per_cycle = {samples_per_cycle}\ncycles = 1\n[[dot]]\nmotion = "circle(r=40)"\n')
+    pointlight_dsl.compile(spec, "terak", tmp_path / "s.tfs")
+    return tmp_path / "s.tfs"
+
+
+def test_terak_replay_refuses_more_png_frames_than_the_cap_before_writing_any(tmp_path):
+    from pointlight_dsl import cli
+
+    stream = _tfs(tmp_path, 20)
+    assert cli.main(["terak-replay", str(stream), "-o", str(tmp_path / "pngs"), "--max-output-files", "10"]) == 2
+    assert not (tmp_path / "pngs").exists() or not list((tmp_path / "pngs").iterdir())
+    assert cli.main(["terak-replay", str(stream), "-o", str(tmp_path / "pngs"), "--max-output-files", "21"]) == 0
+    assert len(list((tmp_path / "pngs").glob("frame_*.png"))) == 21
+
+
+def test_terak_replay_estimates_an_mp4_against_the_output_cap(tmp_path, capsys):
+    from pointlight_dsl import cli
+
+    stream = _tfs(tmp_path, 20)
+    assert cli.main(["terak-replay", str(stream), "-o", str(tmp_path / "r.mp4"), "--max-output-bytes", "1000"]) == 2
+    assert "over the output cap" in capsys.readouterr().err and not (tmp_path / "r.mp4").exists()
+
+
+@pytest.mark.parametrize("line", ["dot " + "9" * 5000 + " dot1", "dot ² x", "frames " + "9" * 5000])
+def test_a_hostile_tfs_header_is_a_message(tmp_path, line):
+    from pointlight_dsl.historical.terak_replay import open_stream
+
+    stream = _tfs(tmp_path, 10)
+    text = stream.read_text()
+    key = line.split()[0]
+    old = next(l for l in text.splitlines() if l.startswith(key + " "))
+    stream.write_text(text.replace(old, line))
+    with pytest.raises(SpecError) as e:
+        open_stream(stream)
+    (d,) = e.value.diagnostics
+    assert d.line is not None and len(str(d)) < 300

@@ -178,8 +178,10 @@ def _header(path: Path, lines: Iterator[tuple[int, list[str]]]) -> tuple[StreamI
         key, rest = words[0], words[1:]
         if key == "begin":
             break
-        if key == "dot" and rest and rest[0].isdigit():
+        if key == "dot" and rest and re.fullmatch(r"[0-9]{1,6}", rest[0]):  # ASCII digits: "²".isdigit() is True, int("²") fails
             dots[int(rest[0])] = " ".join(rest[1:])
+        elif key == "dot":
+            raise _bad(path, n, f"expected 'dot INDEX NAME' with an index of 0 to 999999, got {' '.join(words)[:60]!r}")
         else:
             fields[key] = rest  # unknown keys are for later minor additions: ignored
     else:
@@ -197,7 +199,9 @@ def _header(path: Path, lines: Iterator[tuple[int, list[str]]]) -> tuple[StreamI
         rate = float(need("frame_rate", 1)[0])
         dot_count = int(need("dots", 1)[0])
     except ValueError as e:
-        raise _bad(path, n, f"bad header value: {e}") from None
+        raise _bad(path, n, f"bad header value: {str(e)[:80]}") from None
+    if not 0 <= frames <= 10**9 or not 0 <= dot_count <= 10**6:
+        raise _bad(path, n, f"the header's frames ({frames}) or dots ({dot_count}) are out of range")
     if screen != (W, H):
         raise _bad(path, n, f"screen {screen[0]}x{screen[1]}: this reader knows the {W}x{H} Terak screen")
     if need("mode", 1) != ["xor"]:
@@ -299,6 +303,45 @@ def write_pngs(stream: Stream, folder: Path, scale: int = 1) -> int:
     return stream.info.frames
 
 
+PNG_BYTES = 1200  # a frame of a few hundred dots, one bit a pixel, deflated (an empty one is 89)
+MP4_BYTES_PER_PX = 0.015  # the mp4 backend's figure for H.264 at a low CRF
+
+
+def estimate(stream: Stream, target: Path, scale: int = 1) -> tuple[int, int]:
+    """(files, bytes) a replay into ``target`` writes, from the stream's header,
+    checked against the output caps before any frame is made."""
+    from ..spec.limits import OUTPUT_BYTES, OUTPUT_FILES, human_bytes
+
+    frames = stream.info.frames
+    if target.suffix.lower() == ".mp4":
+        files, size = 1, int(video_frames(stream.info) * W * H * scale * scale * MP4_BYTES_PER_PX) + 4096
+    else:
+        files, size = frames, frames * PNG_BYTES * scale * scale
+    where = str(target)
+    if files > OUTPUT_FILES.value():
+        raise SpecError(
+            Diagnostic(
+                f"{files:,} PNG frames is over the {OUTPUT_FILES.name} cap of {OUTPUT_FILES.value():,}",
+                file=where,
+                hint=f"replay into FILE.mp4, or lift the cap with --max-output-files or {OUTPUT_FILES.env}=N",
+            )
+        )
+    if size > OUTPUT_BYTES.value():
+        raise SpecError(
+            Diagnostic(
+                f"estimated {human_bytes(size)}, over the output cap of {human_bytes(OUTPUT_BYTES.value())}",
+                file=where,
+                hint=f"lift the cap with --max-output-bytes or {OUTPUT_BYTES.env}=BYTES",
+            )
+        )
+    return files, size
+
+
+def video_frames(info: StreamInfo) -> int:
+    """60 Hz refreshes of a replay: each frame held for REFRESH_HZ / frame rate of them."""
+    return info.frames * max(1, math.ceil(terak.REFRESH_HZ / info.frame_rate_hz)) if info.frame_rate_hz > 0 else info.frames
+
+
 def write_mp4(stream: Stream, target: Path, scale: int = 1) -> int:
     """A 60 fps H.264 video, each frame repeated for its refreshes; returns frames written.
 
@@ -321,9 +364,20 @@ def write_mp4(stream: Stream, target: Path, scale: int = 1) -> int:
         container="mp4",
     )
     written = 0
+    # An edited stream may hold its frames longer than its rate says (up to
+    # a minute each): the refreshes are counted against the estimate as written.
+    allowed = 2 * video_frames(stream.info) + terak.REFRESH_HZ
     with Outputs(target) as outputs, Encoder(settings, outputs.temp_path(), shown_as=str(target)) as encoder:
         for frame in stream:
             picture = _scaled(frame.pixels, scale).astype(np.uint8) * 255
+            if written + frame.refreshes > allowed:
+                raise SpecError(
+                    Diagnostic(
+                        f"frame {frame.index} brings the video to {written + frame.refreshes:,} refreshes, over twice the "
+                        f"{video_frames(stream.info):,} that {stream.info.frames:,} frames at {stream.info.frame_rate_hz:g} Hz make: an edited stream",
+                        file=str(stream.path),
+                    )
+                )
             for _ in range(frame.refreshes):
                 encoder.write(picture)
                 written += 1
@@ -350,14 +404,27 @@ def add_arguments(parser, command: str) -> None:
                         help="the stream's encoding, if its suffix does not say")
     parser.add_argument("--scale", type=int, default=1, metavar="N",
                         help="enlarge each pixel to N x N (1-8, default 1)")
+    from ..spec.limits import OUTPUT_FILES, add_output_cap
+
+    add_output_cap(parser)
+    parser.add_argument("--max-output-files", type=int, default=None, metavar="N",
+                        help=f"refuse more than N PNG frames (default {OUTPUT_FILES.default:,}, or ${OUTPUT_FILES.env})")
 
 
 def run(args, command: str) -> int:
     """Replay ``args.stream`` into ``args.output``; returns the exit status."""
     if not 1 <= args.scale <= 8:
         raise SpecError(f"--scale must be 1 to 8, got {args.scale}")
+    from ..spec.limits import OUTPUT_FILES, OVERRIDES, apply_output_cap
+
+    apply_output_cap(args)
+    if getattr(args, "max_output_files", None) is None:
+        OVERRIDES.pop(OUTPUT_FILES.env, None)
+    else:
+        OVERRIDES[OUTPUT_FILES.env] = args.max_output_files
     stream = open_stream(args.stream, args.format)
     out = Path(args.output)
+    estimate(stream, out, args.scale)
     if out.suffix.lower() == ".mp4":
         write_mp4(stream, out, args.scale)
     else:

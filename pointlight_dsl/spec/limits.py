@@ -54,6 +54,9 @@ SPEC_BYTES = Cap("input file size", "PLDC_MAX_INPUT_BYTES", 1024 * 1024)
 # Estimated bytes of one output file, and the estimated memory of one job.
 OUTPUT_BYTES = Cap("output size", "PLDC_MAX_OUTPUT_BYTES", 2_000_000_000)
 MEMORY_BYTES = Cap("memory", "PLDC_MAX_MEMORY_BYTES", 1_000_000_000)
+# Files one command writes into a folder (terak-replay's PNG frames): a
+# 170 kB stream of 20,000 empty frames is 20,000 files, small as each is.
+OUTPUT_FILES = Cap("output files", "PLDC_MAX_OUTPUT_FILES", 10_000)
 
 # A design's size, estimated from its base before any condition is made:
 # conditions x the base's dots (each condition is a document and a display
@@ -64,6 +67,17 @@ DESIGN_SAMPLES = Cap("design size (conditions x dots x frames)", "PLDC_MAX_DESIG
 # Dots of one compiled display, after its manipulations: mask and lifetime
 # multiply dots (lifetime makes one dot a life), and each IR dot is a few kB.
 DISPLAY_DOTS = Cap("compiled dots", "PLDC_MAX_DOTS", 50_000)
+
+# Recordings for `pldc fit`: the file, and what its rows and header may
+# ask for before any array is made.  A frame span is at most FIT_FRAMES and
+# at most FIT_GAPS times the frames present: a 40-byte CSV with frames 0, 1
+# and 1000000000 asked for 15 GiB.
+RECORDING_BYTES = Cap("recording size", "PLDC_MAX_RECORDING_BYTES", 64 * 1024 * 1024)
+FIT_ROWS = Cap("rows of a recording", "PLDC_MAX_FIT_ROWS", 2_000_000)
+FIT_COLUMNS = Cap("columns (or joints, or C3D points) of a recording", "PLDC_MAX_FIT_COLUMNS", 3_000)
+FIT_FRAMES = Cap("frames of a recording", "PLDC_MAX_FIT_FRAMES", 1_000_000)
+FIT_SAMPLES = Cap("samples of a recording (frames x markers)", "PLDC_MAX_FIT_SAMPLES", 10_000_000)
+FIT_GAPS = 100
 
 # Nesting of lists and tables in a spec: the schema's deepest is 5.
 MAX_DEPTH = 32

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import Recording, bad, dot_names, sha256_of
+from . import Recording, bad, capped, dot_names, sha256_of
 
 
 def parse(data: bytes, source: str, rate_hz: float | None = None, end_sites: bool = False) -> Recording:
@@ -68,8 +68,13 @@ def _check_hierarchy(text: str, source: str) -> None:
     first = next((i for i, l in enumerate(lines) if l.strip()), None)
     if first is None or lines[first].split()[0] != "HIERARCHY":
         raise bad(source, "not a BVH file: it does not start with HIERARCHY", line=(first or 0) + 1)
+    from ...spec.limits import FIT_COLUMNS, FIT_FRAMES, FIT_SAMPLES
+
     stack: list[tuple[str, int]] = []
     expect_open: tuple[str, int] | None = None
+    # Joints and frames are counted here, before pybvh (whose reader is
+    # quadratic in the joints: 100,000 flat joints ran past 180 s).
+    joints, max_joints = 0, FIT_COLUMNS.value()
     for i in range(first + 1, len(lines)):
         tokens = lines[i].split()
         if not tokens:
@@ -79,9 +84,22 @@ def _check_hierarchy(text: str, source: str) -> None:
             if stack:
                 name, line = stack[-1]
                 raise bad(source, f"broken hierarchy: a '{{' is never closed; the block of {name} (line {line}) is still open at MOTION", line=i + 1)
+            frames = next((l.split() for l in lines[i + 1 : i + 4] if l.strip().startswith("Frames")), None)
+            if frames is not None and len(frames) == 2 and frames[1].isdigit() and len(frames[1]) < 16:
+                n = int(frames[1])
+                capped(source, FIT_FRAMES, n, "Frames", line=i + 2)
+                capped(source, FIT_SAMPLES, n * joints, f"{n:,} frames x {joints:,} joints and end sites", line=i + 2)
+                # Each frame is one line of numbers: a header claiming more than the file holds is refused here.
+                held = sum(1 for l in lines[i + 3 :] if l.strip())
+                if held < n:
+                    raise bad(source, f"the header says {n:,} frames but the file holds {held:,}: it ends after frame {held}", line=len(lines))
             return
         if expect_open and head != "{":
             raise bad(source, f"broken hierarchy: {expect_open[0]} is not followed by '{{'", line=expect_open[1])
+        if head in ("ROOT", "JOINT", "End"):
+            joints += 1
+            if joints > max_joints:
+                capped(source, FIT_COLUMNS, joints, "joints and end sites (at least)", line=i + 1)
         if head in ("ROOT", "JOINT"):
             if head == "ROOT" and (stack or len(tokens) < 2):
                 raise bad(source, "broken hierarchy: a ROOT inside another block or without a name", line=i + 1)

@@ -16,7 +16,8 @@ import warnings
 
 import numpy as np
 
-from . import Recording, bad, dot_names, sha256_of
+from . import Recording, bad, capped, dot_names, sha256_of
+from ...diagnostics import SpecError
 
 
 def parse(data: bytes, source: str, rate_hz: float | None = None, end_sites: bool = False) -> Recording:
@@ -34,7 +35,10 @@ def parse(data: bytes, source: str, rate_hz: float | None = None, end_sites: boo
             rate = float(reader.point_rate)
             units = _units(reader)
             first = int(reader.first_frame)
+            _check_frames(reader, data, source)
             points = [p[:, :4].astype(np.float64, copy=True) for _, p, _ in reader.read_frames()]
+        except SpecError:
+            raise
         except AssertionError as e:
             raise bad(source, f"inconsistent C3D file: {e}") from None
         except (struct.error, EOFError, IndexError) as e:
@@ -53,6 +57,41 @@ def parse(data: bytes, source: str, rate_hz: float | None = None, end_sites: boo
     if not rate or rate <= 0:
         raise bad(source, "POINT:RATE is 0: give the frame rate with --rate HZ", pointer="/POINT/RATE")
     return Recording(source, sha256_of(data), "c3d", dot_names(labels[: xyz.shape[1]], source), xyz, rate, units, up="z", first_frame=first)
+
+
+def _check_frames(reader, data: bytes, source: str) -> None:
+    """The header's points and frames capped, and checked against the bytes present.
+
+    A frame is 4 numbers a point (x, y, z, residual) and the analog samples,
+    each 4 bytes (floats, POINT:SCALE < 0) or 2 (integers), from the data
+    block on.  The last block is padded with zeros to 512 bytes: frames
+    that lie wholly in the zeros after the last byte written are not in the
+    file either (they read as phantom markers at (0, 0, 0)).  A file that
+    holds fewer frames than its header says is refused, with the frame at
+    which it ends (docs/fit.md).
+    """
+    from ...spec.limits import FIT_COLUMNS, FIT_FRAMES, FIT_SAMPLES
+
+    points, frames = int(reader.point_used), int(reader.frame_count)
+    capped(source, FIT_COLUMNS, points, "POINT:USED", pointer="/POINT/USED")
+    capped(source, FIT_FRAMES, frames, "frames in the header", pointer="/POINT/FRAMES")
+    capped(source, FIT_SAMPLES, frames * points, f"{frames:,} frames x {points:,} points", pointer="/POINT/FRAMES")
+    width = 4 if float(reader.point_scale) < 0 else 2
+    analog = int(reader.analog_used) * int(reader.analog_per_frame)
+    frame_bytes = (4 * points + analog) * width
+    start = (int(reader.header.data_block) - 1) * 512
+    if frame_bytes <= 0 or frames <= 0:
+        return
+    written = len(data.rstrip(b"\x00"))
+    held = max(0, min(len(data) - start, written - start + frame_bytes - 1)) // frame_bytes
+    if held < frames:
+        last = int(reader.first_frame) + held - 1
+        raise bad(
+            source,
+            f"the header says {frames:,} frames but the file holds {held:,} ({frame_bytes:,} bytes a frame from byte {start:,}): it ends after frame {last:,}",
+            pointer="/POINT/FRAMES",
+            hint="the file is truncated or its header is wrong",
+        )
 
 
 def _labels(reader) -> list[str]:

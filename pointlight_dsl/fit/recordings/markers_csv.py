@@ -22,7 +22,7 @@ import re
 
 import numpy as np
 
-from . import Recording, bad, dot_names, sha256_of
+from . import Recording, bad, capped, dot_names, frame_span, sha256_of
 
 MARKER_COLUMNS = ("marker", "dot", "name", "label")
 AXES = ("x", "y", "z")
@@ -32,7 +32,7 @@ PLDC_HEADER = ["frame", "t", "dot", "x", "y"]
 
 def parse(data: bytes, source: str, rate_hz: float | None = None, end_sites: bool = False) -> Recording:
     text = _decode(data, source)
-    rows = [(i, r) for i, r in enumerate(csv.reader(io.StringIO(text)), 1) if any(c.strip() for c in r)]
+    rows = _rows(text, source)
     if not rows:
         raise bad(source, "empty: no header and no rows of marker data")
     line, header = rows[0]
@@ -48,6 +48,26 @@ def parse(data: bytes, source: str, rate_hz: float | None = None, end_sites: boo
         line=line,
         hint="expected a long form with 'marker', 'x', 'y'[, 'z'] or a wide form with NAME_x, NAME_y[, NAME_z] columns",
     )
+
+
+def _rows(text: str, source: str) -> list[tuple[int, list[str]]]:
+    """The non-blank rows with their line numbers, rows and columns capped as they are read."""
+    from ...spec.limits import FIT_COLUMNS, FIT_ROWS
+
+    max_rows, max_columns = FIT_ROWS.value(), FIT_COLUMNS.value()
+    rows = []
+    reader = csv.reader(io.StringIO(text))
+    try:
+        for row in reader:
+            if len(row) > max_columns:
+                capped(source, FIT_COLUMNS, len(row), "cells in a row", line=reader.line_num)
+            if any(c.strip() for c in row):
+                if len(rows) >= max_rows:
+                    capped(source, FIT_ROWS, len(rows) + 1, "rows", line=reader.line_num)
+                rows.append((reader.line_num, row))
+    except csv.Error as e:
+        raise bad(source, f"not a readable CSV file: {e}", line=reader.line_num) from None
+    return rows
 
 
 def _decode(data: bytes, source: str) -> str:
@@ -82,6 +102,9 @@ def _frame_numbers(frame: list[float] | None, time: list[float] | None, rate_hz:
     """Frame indices from 0, and the rate: from --rate, or from the times."""
     if time is not None:
         t = np.array(time)
+        huge = np.flatnonzero(np.abs(t) > 1e12)
+        if len(huge):
+            raise bad(source, f"column 'time': {t[huge[0]]:g} seconds is too large to be a time", line=lines[int(huge[0])])
         rate = rate_hz or _rate_from_times(t, source)
     else:
         rate = rate_hz
@@ -90,11 +113,10 @@ def _frame_numbers(frame: list[float] | None, time: list[float] | None, rate_hz:
         bad_rows = np.flatnonzero(~np.isfinite(f) | (f != np.round(f)))
         if len(bad_rows):
             raise bad(source, "column 'frame': not a whole number", line=lines[bad_rows[0]])
-        f = f.astype(np.int64)
     elif time is not None:
         if not np.isfinite(t).all():
             raise bad(source, "column 'time': missing", line=lines[int(np.flatnonzero(~np.isfinite(t))[0])])
-        f = np.round((t - t.min()) * rate).astype(np.int64)
+        f = np.round((t - t.min()) * rate)
     else:
         f = None
     return f, rate
@@ -131,11 +153,9 @@ def _long(source: str, digest: str, names: list[str], body, rate_hz: float | Non
         rate = 60.0  # pldc's CSV carries no rate: the format's default (docs/format.md §2)
     if rate is None:
         raise bad(source, "no time column: give the frame rate with --rate HZ")
-    first = int(f.min())
-    if f.max() - first + 1 > 50_000_000 // max(1, len(labels)):
-        raise bad(source, f"frames {first} to {int(f.max())}: too many frames for the rows given")
-    xyz = np.full((int(f.max()) - first + 1, len(labels), dims), np.nan)
-    xyz[f - first, np.array(which)] = np.array(values)
+    index, first, span = frame_span(f, len(labels), source, lines)
+    xyz = np.full((span, len(labels), dims), np.nan)
+    xyz[index, np.array(which)] = np.array(values)
     units = "field" if kind == "pldc-csv" else None
     return Recording(source, digest, kind, dot_names(list(labels), source), xyz, rate, units, first_frame=first)
 
@@ -153,6 +173,9 @@ def _wide(source: str, digest: str, header: list[str], body, rate_hz: float | No
     dims = 3 if all("z" in axes for axes in groups.values()) else 2
     tcol = lower.index("time") if "time" in lower else None
     fcol = lower.index("frame") if "frame" in lower else None
+    from ...spec.limits import FIT_SAMPLES
+
+    capped(source, FIT_SAMPLES, len(body) * len(groups), f"{len(body):,} rows x {len(groups):,} markers")
     rows, frames, times, lines = [], [], [], []
     for line, row in body:
         if len(row) < len(header):
@@ -172,7 +195,7 @@ def _wide(source: str, digest: str, header: list[str], body, rate_hz: float | No
     if f is None:
         xyz, first = values, 0
     else:
-        first = int(f.min())
-        xyz = np.full((int(f.max()) - first + 1, len(groups), dims), np.nan)
-        xyz[f - first] = values
+        index, first, span = frame_span(f, len(groups), source, lines)
+        xyz = np.full((span, len(groups), dims), np.nan)
+        xyz[index] = values
     return Recording(source, digest, "wide-csv", dot_names(list(groups), source), xyz, rate, None, first_frame=first)
