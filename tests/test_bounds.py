@@ -320,3 +320,96 @@ def test_a_hostile_tfs_header_is_a_message(tmp_path, line):
         open_stream(stream)
     (d,) = e.value.diagnostics
     assert d.line is not None and len(str(d)) < 300
+
+
+# --------------------------------------------------------------------------
+# Builds: out of threads or memory is a diagnostic naming the spec, never a hang
+
+_LIMITED_BUILD = """
+import os, resource, sys
+from pointlight_dsl import cli
+import pointlight_dsl.build.engine, pointlight_dsl.build.executors, concurrent.futures.process, numpy
+def vm():
+    for line in open("/proc/self/status"):
+        if line.startswith("VmSize"):
+            return int(line.split()[1]) * 1024
+limit = vm() + int(sys.argv[1])
+resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+sys.exit(cli.main(["build", "lib", "--out", "out", "-b", "csv", "-j", "2"]))
+"""
+
+
+@pytest.mark.parametrize("margin", [0, 1 << 20, 4 << 20, 16 << 20])
+def test_a_build_out_of_threads_or_memory_names_its_specs(tmp_path, margin):
+    """The address space is capped just above what the process holds once
+    pldc is imported: reading, starting the pool's threads or its workers fails."""
+    import os
+    import subprocess
+    import sys
+
+    (tmp_path / "lib").mkdir()
+    for name in ("a", "b"):
+        (tmp_path / "lib" / f"{name}.toml").write_text(f'pointlight = 1\n[display]\nname = "{name}"\nsamples_per_cycle = 10\ncycles = 1\n[[dot]]\nmotion = "circle(r=40)"\n')
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    r = subprocess.run([sys.executable, "-c", _LIMITED_BUILD, str(margin)], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120)
+    assert r.returncode in (0, 2), r.stderr
+    assert "Traceback" not in r.stderr and "internal error" not in r.stderr, r.stderr
+    if r.returncode == 2:
+        problems = [line for line in r.stderr.splitlines() if ": error: " in line]
+        assert problems and all(line.startswith(("lib/a.toml", "lib/b.toml")) for line in problems), r.stderr
+
+
+# --------------------------------------------------------------------------
+# Scratch folders: a SIGKILL to the build's parent at any moment leaves
+# nothing that the next build does not remove
+
+
+def _wait_for_session_to_end(pgid: int, timeout_s: float = 120.0) -> None:
+    """Until no process of the killed build's session is left (its workers go on SIGTERM)."""
+    import os
+    import time
+
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        try:
+            os.killpg(pgid, 0)
+        except ProcessLookupError:
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"processes of session {pgid} outlived their parent by {timeout_s} s")
+
+
+def test_sigkill_of_a_build_at_20_moments_leaves_no_scratch_after_the_next_build(tmp_path):
+    import os
+    import random
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    lib = tmp_path / "lib"
+    lib.mkdir()
+    for i in range(6):
+        dots = "".join(f'[[dot]]\ncenter = [{60 + k}, {60 + k}]\nmotion = "circle(r={1 + k % 5})"\n' for k in range(60))
+        (lib / f"s{i}.toml").write_text(f'pointlight = 1\n[display]\nname = "s{i}"\nsamples_per_cycle = 30\ncycles = 1\n' + dots)
+    tmpdir = tmp_path / "tmpdir"
+    tmpdir.mkdir()
+    env = dict(os.environ, PYTHONPATH=str(ROOT), TMPDIR=str(tmpdir))
+    argv = [sys.executable, "-m", "pointlight_dsl", "build", "lib", "--out", "out", "-b", "csv,svg", "-j", "2"]
+    rng = random.Random(24)
+    start = time.monotonic()
+    subprocess.run(argv, cwd=tmp_path, env=env, capture_output=True, timeout=300, check=True)
+    span = time.monotonic() - start  # how long a build takes here: the kills fall anywhere in it
+    for round_ in range(20):
+        for spec in lib.iterdir():  # every round has jobs to run
+            spec.write_text(spec.read_text().replace(f"cycles = {1 + round_ % 2}\n", f"cycles = {1 + (round_ + 1) % 2}\n"))
+        proc = subprocess.Popen(argv, cwd=tmp_path, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+        time.sleep(rng.uniform(0, span))
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+        _wait_for_session_to_end(proc.pid)
+        r = subprocess.run(argv, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
+        assert r.returncode == 0, r.stderr
+        assert not (tmp_path / "out" / ".pldc-scratch").exists()
+        assert not [p.name for p in tmpdir.iterdir() if p.name.startswith("pldc-")], f"round {round_}"
+        assert not [p for p in (tmp_path / "out").rglob(".*") if ".tmp" in p.name], f"round {round_}"

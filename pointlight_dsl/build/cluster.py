@@ -120,6 +120,16 @@ class DaskExecutor(Executor):
             )
 
     def submit(self, task: Task) -> None:
+        if task.display is None and task.source is None:
+            # No shared file system: the spec's bytes travel with the task.
+            from dataclasses import replace
+
+            from .plan import task_source
+
+            try:
+                task = replace(task, source=task_source(task))
+            except SpecError:
+                pass  # the worker reports it, naming the spec
         key = f"pldc-{task.backend}-{task.key[:16]}-{uuid.uuid4().hex[:8]}"
         future = self.client.submit(run_job, task, key=key, pure=False, retries=RETRIES)
         self._futures[future] = task

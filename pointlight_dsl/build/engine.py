@@ -24,7 +24,7 @@ from ..spec.limits import human_bytes
 from ..output import Outputs
 from ..progress import Progress
 from . import manifest, plan
-from .executors import Executor, Result, make_executor
+from .executors import Executor, Result, make_executor, scratch_folder, sweep_scratch
 from .index import display_info, index_markdown
 from .lock import OutdirLock
 from .report import BuildReport
@@ -103,6 +103,7 @@ class _Build:
     def run(self, specs: list[Path], jobs: int | None, executor: Executor | None) -> BuildReport:
         report = self.report
         recorded = [rel for e in self.old_entries.values() for rel in e["files"]]
+        sweep_scratch(self.outdir)  # a killed build's workers' scratch
         manifest.sweep_temporaries(self.outdir, [*recorded, MANIFEST_NAME, INDEX_NAME])
         # A design file stands for its conditions, one input each (design/build.py).
         self.inputs, design_errors, self.failed_designs = design_build.library_inputs(self.root, specs)
@@ -111,7 +112,8 @@ class _Build:
         spec_rels = [i.rel for i in self.inputs]
         tasks = self._plan(self.inputs)
         done = 0
-        executor = executor or make_executor(jobs, len(tasks))
+        # Scratch inside OUTDIR: what a kill left there is removed here, and at the end.
+        executor = executor or make_executor(jobs, len(tasks), scratch_folder(self.outdir))
         with Progress(len(tasks), "build", enabled=self.progress and bool(tasks)) as bar:
             try:
                 with executor:
@@ -124,6 +126,7 @@ class _Build:
             except KeyboardInterrupt as e:
                 report.interrupted = "SIGTERM" if type(e).__name__ == "Terminated" else "SIGINT"
                 report.not_run = len(tasks) - done
+        sweep_scratch(self.outdir)
         for t in tasks:  # reported in task order, not completion order
             warnings, errors = self._diags.get((t.spec, t.backend), ([], []))
             report.warnings.extend(warnings)
@@ -188,7 +191,13 @@ class _Build:
                     report.failed.append(f"{rel} ({n})")
                     continue
                 claimed[primary] = rel
-                tasks.append(Task(rel, n, job_key(sha, n, self.opts_json[n]), primary, display, source, self.options[n]))
+                # No IR in the task: the worker compiles the spec again, so that
+                # the parent holds one display at a time, whatever the library's size.
+                keep = source if item.condition is not None else None  # a condition's bytes are in memory already
+                tasks.append(
+                    Task(rel, n, job_key(sha, n, self.opts_json[n]), primary, None, keep, self.options[n], spec_path=str(path), spec_sha256=sha)
+                )
+            del display, source
         return tasks
 
     def _take(self, result: Result) -> None:
@@ -214,7 +223,7 @@ class _Build:
         self.entries[(t.spec, t.backend)] = {
             "path": t.primary,
             "spec": t.spec,
-            "spec_sha256": getattr(t.source, "sha256", None),
+            "spec_sha256": t.sha256,
             "backend": t.backend,
             "options": self.opts_json[t.backend],
             "compiler_version": plan.__version__,  # read at run time: tests change it

@@ -34,7 +34,7 @@ from .. import backends
 from ..diagnostics import Diagnostic, SpecError
 from ..spec.limits import failure_text
 from ..output import Outputs
-from .plan import Task
+from .plan import Task, compile_task
 
 
 @dataclass
@@ -49,15 +49,46 @@ class Result:
     internal: str | None = None  # an unexpected exception, as text
 
 
+# A build's scratch: inside OUTDIR, so that whatever a kill leaves behind
+# the next build or verify of that folder removes (under the folder's lock).
+SCRATCH_NAME = ".pldc-scratch"
+
+
+def sweep_scratch(outdir: Path) -> None:
+    """Remove OUTDIR's scratch folder and all in it (a planted link there is only unlinked)."""
+    folder = Path(outdir) / SCRATCH_NAME
+    try:
+        if folder.is_symlink() or folder.is_file():
+            folder.unlink()
+        elif folder.is_dir():
+            shutil.rmtree(folder, ignore_errors=True)
+    except OSError:
+        pass
+
+
+def scratch_folder(outdir: Path) -> str:
+    """OUTDIR's scratch folder, made afresh (the caller holds OUTDIR's lock)."""
+    sweep_scratch(outdir)
+    folder = Path(outdir) / SCRATCH_NAME
+    folder.mkdir(mode=0o700, exist_ok=True)
+    return str(folder)
+
+
 def run_job(task: Task, scratch_root: str | None = None) -> Result:
-    """Run one backend job in a private scratch folder; never raises (but on a signal)."""
+    """Run one backend job in a private scratch folder; never raises (but on a signal).
+
+    ``scratch_root``: where the scratch folder goes (a build passes OUTDIR's
+    own, so that a kill cannot leave it where no build looks).
+    """
     global _in_job
     result = Result(task)
-    scratch = Path(tempfile.mkdtemp(prefix="pldc-job-", dir=scratch_root))
-    _in_job = True
+    scratch = None
+    _in_job = True  # before the folder exists: a SIGTERM from here on unwinds through the finally
     try:
-        job = backends.Job(task.display, Outputs(scratch / task.primary), task.options, source=task.source, quiet=True)
+        scratch = Path(tempfile.mkdtemp(prefix="pldc-job-", dir=scratch_root))
         try:
+            display, source = compile_task(task)
+            job = backends.Job(display, Outputs(scratch / task.primary), task.options, source=source, quiet=True)
             written = backends.render(job, task.backend)
         except SpecError as e:
             result.errors = [d if d.file else d.in_file(task.spec) for d in e.diagnostics]
@@ -78,7 +109,8 @@ def run_job(task: Task, scratch_root: str | None = None) -> Result:
         return result
     finally:
         _in_job = False
-        shutil.rmtree(scratch, ignore_errors=True)
+        if scratch is not None:
+            shutil.rmtree(scratch, ignore_errors=True)
         if _terminating:
             # The pool's worker loop would catch SystemExit and take the next job.
             os._exit(128 + signal.SIGTERM)
@@ -128,15 +160,16 @@ def worker_count(jobs: int | None, tasks: int) -> int:
 class InProcessExecutor(Executor):
     """-j 1: jobs run one by one in this process, when ``results()`` asks."""
 
-    def __init__(self) -> None:
+    def __init__(self, scratch_root: str | None = None) -> None:
         self._queue: list[Task] = []
+        self.scratch_root = scratch_root
 
     def submit(self, task: Task) -> None:
         self._queue.append(task)
 
     def results(self) -> Iterator[Result]:
         while self._queue:
-            yield run_job(self._queue.pop(0))
+            yield run_job(self._queue.pop(0), self.scratch_root)
 
     def cancel(self) -> None:
         self._queue.clear()
@@ -145,23 +178,50 @@ class InProcessExecutor(Executor):
 class LocalExecutor(Executor):
     """A pool of worker processes on this machine (``pldc build -j N``)."""
 
-    def __init__(self, workers: int):
+    def __init__(self, workers: int, scratch_root: str | None = None):
         self.workers = workers
+        self.scratch_root = scratch_root
         self._pool = ProcessPoolExecutor(max_workers=workers, initializer=_worker_setup, initargs=(os.getpid(),))
         self._futures: dict[Future, Task] = {}
+        self._refused: list[Result] = []
+        _ThreadFailures.install()
 
     def submit(self, task: Task) -> None:
-        self._futures[self._pool.submit(run_job, task)] = task
+        if self._refused:  # the pool could not take a job: neither can it take the next
+            self._refused.append(_starved(task, self._refused[0].errors[0].message.split("(", 1)[-1].rstrip(")")))
+            return
+        try:
+            self._futures[self._pool.submit(run_job, task, self.scratch_root)] = task
+        except (RuntimeError, MemoryError, OSError) as e:  # "can't start new thread": out of threads or memory
+            self._refused.append(_starved(task, f"{type(e).__name__}: {e}"))
 
     def results(self) -> Iterator[Result]:
+        while self._refused:
+            yield self._refused.pop(0)
         while self._futures:
-            done, _ = wait(list(self._futures), return_when=FIRST_COMPLETED)
+            # With a timeout: a pool whose own thread died (it could not start
+            # the thread that feeds the workers) would never finish a job.
+            done, _ = wait(list(self._futures), timeout=1.0, return_when=FIRST_COMPLETED)
+            if not done and not self._alive():
+                reason = _ThreadFailures.last() or "the pool's thread stopped"
+                pending = list(self._futures.values())
+                self.cancel()
+                for task in pending:
+                    yield _starved(task, reason)
+                return
             for f in done:
                 task = self._futures.pop(f)
                 try:
                     yield f.result()
-                except Exception as e:  # a worker died (killed, out of memory): report, go on
-                    yield Result(task, internal=f"worker process failed: {type(e).__name__}: {e}")
+                except Exception as e:  # a worker died (killed, out of memory): that spec's diagnostic, and go on
+                    yield Result(
+                        task,
+                        errors=[Diagnostic(f"backend '{task.backend}': its worker process died ({type(e).__name__}: {e}): out of memory, or killed", file=task.spec)],
+                    )
+
+    def _alive(self) -> bool:
+        manager = getattr(self._pool, "_executor_manager_thread", None)
+        return manager is None or manager.is_alive()
 
     def cancel(self) -> None:
         """Queued jobs never start; running ones are stopped (their workers get SIGTERM)."""
@@ -179,6 +239,45 @@ class LocalExecutor(Executor):
 
     def close(self) -> None:
         self._pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _starved(task: Task, reason: str) -> Result:
+    return Result(
+        task,
+        errors=[
+            Diagnostic(
+                f"backend '{task.backend}': not run: the build ran out of threads or memory ({reason})",
+                file=task.spec,
+                hint="build with fewer jobs (-j 1) or with more memory",
+            )
+        ],
+    )
+
+
+class _ThreadFailures:
+    """Failures of the pool's own threads: recorded for the report, not printed as tracebacks."""
+
+    _last: str | None = None
+    _installed = False
+
+    @classmethod
+    def install(cls) -> None:
+        if cls._installed:
+            return
+        cls._installed = True
+        previous = threading.excepthook
+
+        def hook(args) -> None:
+            if isinstance(args.exc_value, (RuntimeError, MemoryError, OSError)):
+                cls._last = f"{args.exc_type.__name__}: {args.exc_value}"
+                return
+            previous(args)
+
+        threading.excepthook = hook
+
+    @classmethod
+    def last(cls) -> str | None:
+        return cls._last
 
 
 def _reap(processes, grace_s: float = 10.0) -> None:
@@ -204,11 +303,16 @@ def _worker_setup(parent_pid: int) -> None:
 
         libc = ctypes.CDLL(None, use_errno=True)
         PR_SET_PDEATHSIG = 1
-        libc.prctl(PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
+        armed = libc.prctl(PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0) == 0
     except (OSError, AttributeError):
-        pass
-    # The parent may have died before prctl took effect; and off Linux there
-    # is no prctl: a watchdog notices the parent is gone either way.
+        armed = False
+    if armed:
+        # The parent may have died before prctl took effect.  No watchdog
+        # thread: a worker short of memory could hang starting one.
+        if os.getppid() != parent_pid:
+            os._exit(128 + signal.SIGTERM)
+        return
+    # Off Linux there is no prctl: a watchdog notices the parent is gone.
     threading.Thread(target=_watch_parent, args=(parent_pid,), daemon=True).start()
 
 
@@ -233,7 +337,7 @@ def _exit_on_term(signum, frame) -> None:
     sys.exit(128 + signum)
 
 
-def make_executor(jobs: int | None, tasks: int) -> Executor:
+def make_executor(jobs: int | None, tasks: int, scratch_root: str | None = None) -> Executor:
     """-j 1 (or one job) runs here; more run in a pool capped by the cores."""
     workers = worker_count(jobs, tasks)
-    return InProcessExecutor() if workers == 1 else LocalExecutor(workers)
+    return InProcessExecutor(scratch_root) if workers == 1 else LocalExecutor(workers, scratch_root)

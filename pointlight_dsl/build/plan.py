@@ -112,15 +112,56 @@ def discover(root: Path, exclude: Sequence[Path] = ()) -> list[Path]:
 
 @dataclass(frozen=True)
 class Task:
-    """One (spec, backend) job, picklable: all a worker needs, no paths to read."""
+    """One (spec, backend) job, picklable: what a worker needs to compile and render it.
+
+    A build's tasks carry no IR (``display`` None): the parent keeps only
+    keys, and each worker compiles its spec from ``source`` (its bytes) or,
+    when that is None too, from the file at ``spec_path``, which must still
+    have the SHA-256 ``spec_sha256`` it was planned with.  So the parent's
+    memory does not grow with the library (docs/security.md).
+    """
 
     spec: str  # relative to the spec root, posix
     backend: str
     key: str
     primary: str  # relative to OUTDIR, posix
-    display: Any
-    source: Any
+    display: Any  # the IR, or None: the worker compiles it
+    source: Any  # a spec.parser.Source, or None: read spec_path
     options: argparse.Namespace
+    spec_path: str | None = None
+    spec_sha256: str | None = None
+
+    @property
+    def sha256(self) -> str | None:
+        """The SHA-256 of the spec this task was planned from."""
+        return self.spec_sha256 or getattr(self.source, "sha256", None)
+
+
+def task_source(task: Task) -> Any:
+    """The task's spec as a Source named by its path in the library (read if the task holds no bytes)."""
+    from ..spec.limits import read_regular
+    from ..spec.parser import Source
+
+    if task.source is not None:
+        return task.source
+    data = read_regular(task.spec_path, "spec")
+    source = Source(task.spec, data)
+    if task.spec_sha256 is not None and source.sha256 != task.spec_sha256:
+        raise SpecError(Diagnostic("the spec changed during the build (its SHA-256 differs from the one planned)", file=task.spec, hint="build again"))
+    return source
+
+
+def compile_task(task: Task) -> tuple[Any, Any]:
+    """(display, source) of a task: its own IR, or its spec compiled here (in the worker)."""
+    if task.display is not None:
+        return task.display, task.source
+    from ..compiler.document import compile_document
+    from ..spec.parser import parse_document
+
+    source = task_source(task)
+    with guarded(task.spec):
+        display, _ = compile_document(parse_document(source), source.path)
+    return display, source
 
 
 def load(path: Path, rel: str | None = None) -> tuple[Any, Any, list[Diagnostic]]:

@@ -19,7 +19,7 @@ from .._version import __version__
 from ..diagnostics import Diagnostic, SpecError
 from ..progress import Progress
 from . import manifest
-from .executors import Executor, Result, make_executor
+from .executors import Executor, Result, make_executor, scratch_folder, sweep_scratch
 from .lock import OutdirLock
 from .plan import MANIFEST_NAME, Task, compiler_sha256, discover, load_item, options_json, sha256_file
 
@@ -57,6 +57,7 @@ def verify(
     if not outdir.is_dir():
         raise SpecError(Diagnostic(f"no {MANIFEST_NAME} here: build it first with pldc build", file=str(outdir)))
     with OutdirLock(outdir, "pldc verify"):
+        sweep_scratch(outdir)  # what a killed build's workers left
         data = manifest.read(outdir)
         if data is None:
             raise SpecError(Diagnostic(f"no {MANIFEST_NAME} here: build it first with pldc build", file=str(outdir)))
@@ -87,12 +88,13 @@ def verify(
         tasks = _rebuild_tasks(entries, root, report)
         results: list[Result] = []
         with Progress(len(tasks), "verify", enabled=progress and bool(tasks)) as bar:
-            with executor or make_executor(jobs, len(tasks)) as ex:
+            with executor or make_executor(jobs, len(tasks), scratch_folder(outdir)) as ex:
                 for t in tasks:
                     ex.submit(t)
                 for r in ex.results():
                     results.append(r)
                     bar.update()
+        sweep_scratch(outdir)
         by_key = {(e["spec"], e["backend"]): e for e in entries}
         for result in sorted(results, key=lambda r: (r.task.spec, r.task.backend)):
             _compare(result, by_key[(result.task.spec, result.task.backend)], outdir, report)

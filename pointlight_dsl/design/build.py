@@ -101,7 +101,9 @@ def library_inputs(root: Path, files: Sequence[Path]) -> tuple[list[LibraryInput
             continue
         source = Source(str(path), data)
         if not _looks_like_design(source):
-            inputs.append(LibraryInput(rel, path, data))
+            # Not kept: the build reads it again when it plans it, so that the
+            # parent's memory does not grow with the library.
+            inputs.append(LibraryInput(rel, path, None))
             continue
         try:
             d = designs.design_from_source(source, root=root, compile_check=False)

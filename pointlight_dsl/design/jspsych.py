@@ -90,6 +90,8 @@ def read_conditions(path: str, names: list[str]) -> list[dict]:
         raise SpecError(Diagnostic(f"cannot read the conditions: {e.strerror or e}", file=path)) from None
     except (ValueError, UnicodeDecodeError) as e:
         raise SpecError(Diagnostic(f"not JSON: {e}", file=path)) from None
+    except RecursionError:  # 200,000 nested '['
+        raise SpecError(Diagnostic("not JSON that pldc reads: lists or objects nested too deeply", file=path)) from None
     if not isinstance(data, list) or not data:
         raise SpecError(Diagnostic("conditions must be a non-empty list of objects (a design's conditions.json)", file=path, pointer=""))
     problems = []

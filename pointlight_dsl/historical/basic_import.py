@@ -58,11 +58,44 @@ def run(args: argparse.Namespace, command: str) -> int:
         data = read_regular(file, "deck")
         decks.append(_read_deck(data, file))
     doc = _merge(decks)
+    _check_spec(doc, args.deck)
     text = f"# Imported by pldc {__version__} import-basic from {', '.join(args.deck)}\n" + tomli_w.dumps(doc)
     target = None if args.output in (None, "-") else Path(args.output)
     with Outputs(target, inputs=tuple(args.deck)) as outputs, outputs.open() as f:
         f.write(text.encode("utf-8"))
     return 0
+
+
+def _check_spec(doc: dict, decks: list[str]) -> None:
+    """Refuse a deck whose spec `pldc check` would refuse (20,000 components; V = M = 1e308):
+    import-basic writes only specs that compile."""
+    import copy
+
+    from ..compiler.document import compile_document
+    from ..spec.limits import guarded
+
+    from ..spec.schema import MAX_ITEMS
+
+    where = decks[0] if len(decks) == 1 else ", ".join(decks)
+    # Counted first: the schema's own message for 20,000 items costs it 20 s.
+    for i, dot in enumerate(doc.get("dot", [])):
+        for axis, word in (("x", "horizontal"), ("y", "vertical")):
+            n = len(dot.get(axis, []))
+            if n > MAX_ITEMS:
+                raise SpecError(Diagnostic(f"the deck makes a spec that pldc refuses: dot {i + 1} has {n:,} {word} components, at most {MAX_ITEMS:,}", file=where))
+    try:
+        with guarded(where):
+            compile_document(copy.deepcopy(doc), where)
+    except SpecError as e:
+        first = e.diagnostics[0]
+        more = f" (and {len(e.diagnostics) - 1} more problems)" if len(e.diagnostics) > 1 else ""
+        raise SpecError(
+            Diagnostic(
+                f"the deck makes a spec that pldc refuses: at {first.pointer or '/'}: {first.message}{more}",
+                file=where,
+                hint=first.hint,
+            )
+        ) from None
 
 
 def _merge(decks: list["_Deck"]) -> dict:

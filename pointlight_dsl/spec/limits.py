@@ -154,6 +154,8 @@ def read_regular(path: str | Path, what: str = "input", cap: Cap = SPEC_BYTES) -
         return b"".join(chunks)
     except OSError as e:
         raise SpecError(Diagnostic(f"cannot read: {e.strerror or e}", file=name)) from None
+    except MemoryError:
+        raise SpecError(Diagnostic("ran out of memory reading it", file=name)) from None
     finally:
         os.close(fd)
 
