@@ -1,9 +1,10 @@
 """The build parent's peak memory against the library's size: flat.
 
     python bench/build_memory.py [--sizes 10,100,1000] [--dots N] [-j N]
+    PLDC_BENCH_REPO=/path/to/other/checkout python bench/build_memory.py   # the same for another version
 
 Each size is a library of that many copies of one large spec (N dots, each
-its own circle) built with the csv backend in a child process; the child
+a square wave of 1,000 components) built with the csv backend in a child process; the child
 reports its own peak resident memory (RUSAGE_SELF: the parent of the
 build, not its workers) and the wall time.  Ratios are against the first
 size, measured in the same run: the parent keeps task keys and manifest
@@ -21,7 +22,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parent.parent
+REPO = Path(os.environ.get("PLDC_BENCH_REPO") or Path(__file__).resolve().parent.parent)
 
 CHILD = """
 import json, resource, sys, time
@@ -35,7 +36,10 @@ print(json.dumps({"status": report.status, "built": len(report.built), "seconds"
 
 
 def spec(i: int, dots: int) -> str:
-    body = "".join(f'[[dot]]\ncenter = [{40 + (k * 7) % 240}, {40 + (k * 11) % 160}]\nmotion = "circle(r={1 + k % 9})"\n' for k in range(dots))
+    # Large in the IR, small on disk and in the manifest: each dot a square
+    # wave of 1,000 components (500 an axis), no two alike (the compiler
+    # caches a macro by its arguments).
+    body = "".join(f'[[dot]]\ncenter = [{40 + (k * 7) % 240}, {40 + (k * 11) % 160}]\nmotion = "square(n=1000, side={1 + k / 100 + i / 1e5:.5f})"\n' for k in range(dots))
     return f'pointlight = 1\n[display]\nname = "s{i:05d}"\nsamples_per_cycle = 10\ncycles = 1\n' + body
 
 
@@ -53,7 +57,7 @@ def run(size: int, dots: int, jobs: int, folder: Path) -> dict:
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--sizes", default="10,100,1000", help="library sizes, comma-separated (default 10,100,1000)")
-    p.add_argument("--dots", type=int, default=2000, help="dots of each spec (default 2000)")
+    p.add_argument("--dots", type=int, default=100, help="dots of each spec, each of 1,000 components (default 100)")
     p.add_argument("-j", type=int, default=2, help="workers (default 2)")
     args = p.parse_args()
     sizes = [int(s) for s in args.sizes.split(",")]

@@ -443,9 +443,28 @@ def _expand(table: dict, place: tuple, text: str | None, file: str | None) -> tu
         return macro.expand(**kwargs)
 
 
-@lru_cache(maxsize=4096)
+# Expansions shared by every call with the same arguments, and the components
+# they hold: bounded by count, not by calls, so that a process compiling many
+# specs (a build's parent) keeps no more than this however large they are
+# (4,096 squares of 1,000 components each were 600 MB).
+_EXPANDED: dict[tuple, tuple] = {}
+_EXPANDED_COMPONENTS = [0]
+MAX_CACHED_COMPONENTS = 200_000
+
+
 def _expanded(name: str, kwargs: tuple) -> tuple[tuple[ir.Component, ...], tuple[ir.Component, ...]]:
     """A macro's components, shared by every call with the same arguments
     (thousands of dots often share a handful of motions; components are frozen)."""
+    key = (name, kwargs)
+    hit = _EXPANDED.get(key)
+    if hit is not None:
+        return hit
     x, y = MACROS[name].expand(**{k: v for k, _, v in kwargs})
-    return tuple(x), tuple(y)
+    out = (tuple(x), tuple(y))
+    size = len(out[0]) + len(out[1])
+    if _EXPANDED_COMPONENTS[0] + size > MAX_CACHED_COMPONENTS:
+        _EXPANDED.clear()  # start afresh: the next spec's motions are likely others
+        _EXPANDED_COMPONENTS[0] = 0
+    _EXPANDED[key] = out
+    _EXPANDED_COMPONENTS[0] += size
+    return out
