@@ -23,7 +23,10 @@ REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(REPO / "tests"))
 
+from hostile.bounds_cases import BOUNDS_CASES  # noqa: E402
 from hostile.cases import CASES, GOOD, Case  # noqa: E402
+
+CASES = CASES + BOUNDS_CASES
 
 GOAL_S, GOAL_MB = 2.0, 300.0
 

@@ -10,7 +10,10 @@ from pathlib import Path
 
 import pytest
 
+from hostile.bounds_cases import BOUNDS_CASES
 from hostile.cases import CASES, Case
+
+CASES = CASES + BOUNDS_CASES
 
 REPO = Path(__file__).resolve().parent.parent
 # Generous: every case takes well under 2 s (bench/hostile.py); a hang is the defect.
