@@ -32,7 +32,7 @@ def check_path(path: str | Path, max_samples: int | None = None) -> list[Diagnos
         return None  # the spec compiler reports it
     if not is_design(doc):
         return None
-    design = design_from_source(source, compile_check=False)
+    design = design_from_source(source, compile_check=False, doc=doc)
     return design_warnings(design, check_conditions(design, max_samples))
 
 

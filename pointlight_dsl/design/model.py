@@ -189,11 +189,12 @@ def load_design(path: str | Path, root: str | Path | None = None, compile_check:
     return design_from_source(source, root, compile_check)
 
 
-def design_from_source(source: Source, root: str | Path | None = None, compile_check: bool = True) -> Design:
+def design_from_source(source: Source, root: str | Path | None = None, compile_check: bool = True, doc: dict | None = None) -> Design:
+    """The design in ``source`` (``doc``: the document already parsed from it, not parsed again)."""
     from ..spec.parser import check_finite, validate
 
     file = source.path
-    doc = parse_document(source)
+    doc = parse_document(source) if doc is None else doc
     if DESIGN_KEY not in doc:
         raise SpecError(Diagnostic(f"not a design: a design starts with `{DESIGN_KEY} = 1`", file=file, pointer=""))
     if doc.get(DESIGN_KEY) != 1:
