@@ -14,6 +14,7 @@ keeps one warning of each kind per spec unless every one is asked for.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from typing import Iterable, Sequence
 
@@ -83,11 +84,18 @@ class SpecError(Exception):
 # A diagnostic is read on a terminal: beyond this, its middle is cut with a count.
 MAX_LINE = 300
 MIN_BODY = 200  # what is said keeps this much however long the file's path
+_QUOTED = re.compile(r"'([^']{60,})'")  # a long quoted value, shortened before anything is cut
 WARNING_MODES = ("kind", "all")
 
 
 def clip(text: str, limit: int = MAX_LINE) -> str:
-    """``text`` if it fits in ``limit`` characters, else its middle cut out with a count."""
+    """``text`` if it fits in ``limit`` characters, else its middle cut out with a count.
+
+    A long quoted value (a 60,000-digit phase) is shortened first, so that
+    what is said about it survives the cut."""
+    if len(text) <= limit:
+        return text
+    text = _QUOTED.sub(lambda m: f"'{m.group(1)[:24]}...{m.group(1)[-12:]}'", text)
     if len(text) <= limit:
         return text
     # The place comes first and the hint last: both are kept, the middle goes.
@@ -154,6 +162,12 @@ def count_by_kind(diags: Sequence[Diagnostic]) -> str:
         return "0 warnings"
     listed = ", ".join(f"{n} {k}" for k, n in sorted(kinds.items(), key=lambda kv: (-kv[1], kv[0])))
     return f"{len(unique)} warning{'s' * (len(unique) != 1)} ({listed})"
+
+
+def cut(text: str, limit: int = MAX_LINE) -> str:
+    """`clip`: no diagnostic line is longer than ``limit`` (a message that named
+    every dot of a figure of a million lives was 1.4 MB)."""
+    return clip(text, limit)
 
 
 def did_you_mean(word: str, choices: Iterable[str]) -> str | None:

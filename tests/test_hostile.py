@@ -4,13 +4,17 @@ status and its message, in a child process, with no traceback and no hang."""
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
 
+from hostile.bounds_cases import BOUNDS_CASES
 from hostile.cases import CASES, Case
+
+CASES = CASES + BOUNDS_CASES
 
 REPO = Path(__file__).resolve().parent.parent
 # Generous: every case takes well under 2 s (bench/hostile.py); a hang is the defect.
@@ -45,8 +49,9 @@ def test_hostile_input(case, tmp_path):
     assert max(map(len, text.splitlines()), default=0) < 2000, "a line too long to read"
     if case.status == 2:
         # One line a problem, each naming a file: nothing anonymous.
-        problems = [line for line in r.stderr.splitlines() if ": error: " in line]
-        assert problems and all(line.split(": error: ")[0] for line in problems)
+        # (A backend's problem names it: "error [svg]:".)
+        problems = [line for line in r.stderr.splitlines() if re.search(r": error( \[[^]]*\])?: ", line)]
+        assert problems and all(re.split(r": error(?: \[[^]]*\])?: ", line)[0] for line in problems)
     assert not [p for p in tmp_path.rglob(".*") if ".tmp" in p.name], "temporary files left"
 
 

@@ -98,7 +98,7 @@ def read(outdir: Path) -> dict[str, Any] | None:
     path = Path(outdir) / MANIFEST_NAME
     if not os.path.lexists(path):
         return None
-    data = read_regular(path, "manifest", MANIFEST_BYTES)
+    data = read_regular(path, "manifest", MANIFEST_BYTES, own=True)  # the build replaces it
     try:
         doc = json.loads(data.decode("utf-8"))
     except (ValueError, RecursionError) as e:

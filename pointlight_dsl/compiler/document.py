@@ -13,9 +13,7 @@ from __future__ import annotations
 
 import gc
 import os
-import re
 from dataclasses import dataclass
-from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -28,14 +26,13 @@ from . import walk
 from ..spec import appearance as looks
 from ..spec.density import resolve_densities
 from .checks import Group, check_display
+from .motion import _axes, _expand, _is_motion, _motion_tables  # noqa: F401 (read per dot; tests reach them here)
 from ..columns import columns
-from ..diagnostics import Diagnostic, SpecError, pointer, short
+from ..diagnostics import Diagnostic, SpecError, pointer
 from ..spec.fastcheck import validate_document
 from ..spec.limits import DEFAULT_MAX_SAMPLES, MAX_COMPONENTS, MAX_MACRO_CALLS, MAX_SAMPLES_ENV, guarded  # noqa: F401 (the samples cap is documented here)
-from ..spec.macros import MACROS
 from ..spec.schema import MAX_ITEMS
-from ..spec.calls import CallSyntaxError, angle_cycles, call_to_table, parse_calls
-from ..spec.parser import Source, check_finite, parse_document, read_source, validate_macro_call
+from ..spec.parser import Source, check_finite, parse_document, read_source
 
 DISPLAY_MANIPULATIONS = ("display", "manipulations")
 
@@ -176,7 +173,7 @@ def _compiled(doc, file, max_samples, spec_dots, spec_figures, motions, axes, fi
     n_frames = ir.frame_count(v, m, endpoint)
     if n_frames * len(spec_dots) > limit and not any("visible" in d for d in spec_dots):
         _too_many(n_frames, len(spec_dots), n_frames * len(spec_dots), limit, file)
-    timebase = figs.TimeBase(n_frames, float(v))
+    timebase = figs.TimeBase(n_frames, float(v), limit)
     applied: tuple[ir.Manipulation, ...] = ()
 
     # Dots and figures share one namespace.
@@ -220,7 +217,8 @@ def _compiled(doc, file, max_samples, spec_dots, spec_figures, motions, axes, fi
             errors.extend(e.diagnostics)
             continue
         viewed = figure  # the edge-on check looks at the view, before any manipulation
-        figure, figure_applied = figs.manipulate_figure(figure, spec_fig, file, timebase, field)
+        from . import manipulate  # the manipulations' registry, for the figures that have a spec
+        figure, figure_applied = figs.manipulate_figure(figure, spec_fig, file, timebase, field, (len(dots), manipulate.shown(dots, n_frames)))
         applied += figure_applied
         compiled_figures.append((figure, figure3d, viewed))
         groups.append(Group(figure.pointer, f"figure '{name}'", tuple(range(len(dots), len(dots) + len(figure.dots)))))
@@ -354,44 +352,10 @@ def _dot(
     )
 
 
-def _axes(spec: dict[str, Any], motion: list[tuple[dict, tuple, str | None]], file: str | None) -> tuple[list[ir.Component], list[ir.Component]]:
-    """A dot's x and y components: its macros expanded, its own components, its phase applied."""
-    if len(motion) == 1 and "x" not in spec and "y" not in spec and not spec.get("phase"):
-        # One macro call and nothing else, as the dots of a lifetime display
-        # written out have: its (shared, frozen) expansion as it is.
-        table, place, text = motion[0]
-        return _expand(table, place, text, file)
-    x: list[ir.Component] = []
-    y: list[ir.Component] = []
-    for table, place, text in motion:
-        mx, my = _expand(table, place, text, file)
-        x.extend(mx)
-        y.extend(my)
-    for axis, out in (("x", x), ("y", y)):
-        for comp in spec.get(axis, []):
-            if isinstance(comp, dict):
-                out.append(ir.Component(float(comp["freq"]), float(comp["amp"]), angle_cycles(comp.get("phase", 0))))
-            else:
-                phase = comp[2] if len(comp) > 2 else 0
-                out.append(ir.Component(float(comp[0]), float(comp[1]), angle_cycles(phase)))
-    # A time offset of the whole dot: x(t + shift), which moves each
-    # component's phase by freq * shift.
-    shift = angle_cycles(spec.get("phase", 0))
-    if shift:
-        x = [ir.Component(c.freq, c.amp, c.phase_cycles + c.freq * shift) for c in x]
-        y = [ir.Component(c.freq, c.amp, c.phase_cycles + c.freq * shift) for c in y]
-    return x, y
-
-
 def _not_at(diags: list[Diagnostic], found: list[Diagnostic]) -> list[Diagnostic]:
     """``diags`` without those at a place already explained by ``found``."""
     places = {d.pointer for d in found}
     return [d for d in diags if d.pointer not in places]
-
-
-def _is_motion(value: Any) -> bool:
-    items = value if isinstance(value, list) else [value]
-    return all(isinstance(item, (str, dict)) for item in items)
 
 
 def _document_order(d: Diagnostic) -> list:
@@ -399,87 +363,3 @@ def _document_order(d: Diagnostic) -> list:
     return [(0, int(p), "") if p.isdigit() else (1, 0, p) for p in parts]
 
 
-def _motion_tables(motion: Any, at: tuple, file: str | None) -> tuple[list[tuple[dict, tuple, str | None]], list[Diagnostic]]:
-    """Each macro call of a dot's motion as (table, place, text), strings parsed.
-
-    ``text`` is the string a call was written in, or None for a table.
-
-    Tables were checked by the schema already; strings are parsed into
-    tables and checked against the same schema here.
-    """
-    items = motion if isinstance(motion, list) else [motion]
-    out, errors = [], []
-    for j, item in enumerate(items):
-        place = at + (j,) if isinstance(motion, list) else at
-        if isinstance(item, dict):
-            out.append((item, place, None))
-            continue
-        parsed = _parsed_motion(item)
-        if isinstance(parsed, str):
-            errors.append(Diagnostic(parsed, file=file, pointer=pointer(place)))
-            continue
-        for table, problems in parsed:
-            errors.extend(Diagnostic(message, file=file, pointer=pointer(place), hint=hint) for message, hint in problems)
-            out.append((dict(table), place, item))
-    return out, errors
-
-
-@lru_cache(maxsize=4096)
-def _parsed_motion(item: str) -> str | tuple[tuple[dict, tuple[tuple[str, str | None], ...]], ...]:
-    """A motion string's calls as (table, problems) pairs, or the message of its syntax error.
-
-    Cached: thousands of dots often share a handful of motions.
-    """
-    try:
-        calls = parse_calls(item)
-        tables = [call_to_table(c) for c in calls]
-    except CallSyntaxError as e:
-        return f"in motion {short(item)}: column {e.column}: {e}"
-    out = []
-    for call, table in zip(calls, tables):
-        problems = []
-        for d in validate_macro_call(table, None, ()):
-            # Point at the argument the problem is about, if it has one.
-            column = _column_of(item, (d.pointer or "").lstrip("/"), call.column)
-            problems.append((f"in motion {short(item)}: column {column}: {d.message}", d.hint))
-        out.append((table, tuple(problems)))
-    return tuple(out)
-
-
-def _column_of(text: str, key: str, default: int) -> int:
-    """1-based column of ``key=`` in a macro-call string (from ``default`` on)."""
-    found = re.compile(rf"\b{re.escape(key)}\s*=").search(text, default - 1) if key and key != "macro" else None
-    return found.start() + 1 if found else default
-
-
-def _expand(table: dict, place: tuple, text: str | None, file: str | None) -> tuple[tuple[ir.Component, ...], tuple[ir.Component, ...]]:
-    macro = MACROS[table["macro"]]
-    kwargs = {}
-    for p in macro.params:
-        value = table.get(p.name, p.default)
-        if p.kind == "angle":
-            cycles = angle_cycles(value)
-            degrees = cycles * 360
-            too_low = p.exclusive_minimum is not None and not degrees > p.exclusive_minimum
-            too_high = p.maximum is not None and degrees > p.maximum + 1e-9
-            if too_low or too_high:
-                message = f"macro '{macro.name}' parameter '{p.name}' must be {p.describe_range()}, got {short(value)}"
-                if text is None:  # a table: point at the parameter
-                    raise SpecError(Diagnostic(message, file=file, pointer=pointer(place + (p.name,))))
-                column = _column_of(text, p.name, 1)
-                raise SpecError(Diagnostic(f"in motion {short(text)}: column {column}: {message}", file=file, pointer=pointer(place)))
-            value = cycles
-        kwargs[p.name] = value
-    try:
-        # Typed, so that 5 and 5.0 (equal, and equally hashed) are not one entry.
-        return _expanded(macro.name, tuple((k, type(v), v) for k, v in kwargs.items()))
-    except TypeError:  # an unhashable argument: nothing to share
-        return macro.expand(**kwargs)
-
-
-@lru_cache(maxsize=4096)
-def _expanded(name: str, kwargs: tuple) -> tuple[tuple[ir.Component, ...], tuple[ir.Component, ...]]:
-    """A macro's components, shared by every call with the same arguments
-    (thousands of dots often share a handful of motions; components are frozen)."""
-    x, y = MACROS[name].expand(**{k: v for k, _, v in kwargs})
-    return tuple(x), tuple(y)

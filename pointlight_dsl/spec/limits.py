@@ -60,6 +60,30 @@ STREAM_BYTES = Cap("stream size", "PLDC_MAX_STREAM_BYTES", 2_000_000_000)
 # Estimated bytes of one output file, and the estimated memory of one job.
 OUTPUT_BYTES = Cap("output size", "PLDC_MAX_OUTPUT_BYTES", 2_000_000_000)
 MEMORY_BYTES = Cap("memory", "PLDC_MAX_MEMORY_BYTES", 1_000_000_000)
+# Files one command writes into a folder (terak-replay's PNG frames): a
+# 170 kB stream of 20,000 empty frames is 20,000 files, small as each is.
+OUTPUT_FILES = Cap("output files", "PLDC_MAX_OUTPUT_FILES", 10_000)
+
+# A design's size, estimated from its base before any condition is made:
+# conditions x the base's dots (each condition is a document and a display
+# in memory; 100 conditions of a 9,000-dot base were 720 MB), and conditions
+# x the base's samples (dots x frames; every condition is compiled and built).
+DESIGN_DOTS = Cap("design size (conditions x dots)", "PLDC_MAX_DESIGN_DOTS", 200_000)
+DESIGN_SAMPLES = Cap("design size (conditions x dots x frames)", "PLDC_MAX_DESIGN_SAMPLES", 500_000_000)
+# Dots of one compiled display, after its manipulations: mask and lifetime
+# multiply dots (lifetime makes one dot a life), and each IR dot is a few kB.
+DISPLAY_DOTS = Cap("compiled dots", "PLDC_MAX_DOTS", 50_000)
+
+# Recordings for `pldc fit`: the file, and what its rows and header may
+# ask for before any array is made.  A frame span is at most FIT_FRAMES and
+# at most FIT_GAPS times the frames present: a 40-byte CSV with frames 0, 1
+# and 1000000000 asked for 15 GiB.
+RECORDING_BYTES = Cap("recording size", "PLDC_MAX_RECORDING_BYTES", 64 * 1024 * 1024)
+FIT_ROWS = Cap("rows of a recording", "PLDC_MAX_FIT_ROWS", 2_000_000)
+FIT_COLUMNS = Cap("columns (or joints, or C3D points) of a recording", "PLDC_MAX_FIT_COLUMNS", 3_000)
+FIT_FRAMES = Cap("frames of a recording", "PLDC_MAX_FIT_FRAMES", 1_000_000)
+FIT_SAMPLES = Cap("samples of a recording (frames x markers)", "PLDC_MAX_FIT_SAMPLES", 10_000_000)
+FIT_GAPS = 100
 
 # frames x dots above this is refused before any work: 20 million samples is
 # over 4 hours of 20 dots at 60 Hz, and 640 MB of positions as float64.
@@ -102,17 +126,18 @@ def human_bytes(n: float) -> str:
     return f"{n:.1f} TB"  # pragma: no cover
 
 
-def read_regular(path: str | Path, what: str = "input", cap: Cap = SPEC_BYTES) -> bytes:
+def read_regular(path: str | Path, what: str = "input", cap: Cap = SPEC_BYTES, own: bool = False) -> bytes:
     """The bytes of a regular file, or a SpecError naming it.
 
     Opened with O_NONBLOCK and checked with fstat on the open descriptor, so
     neither a FIFO (which would block the open) nor a file swapped for a
     device between a check and the open is ever read.  The file is recorded
-    as an input of the command (output.gate): no output may replace it.
+    as an input of the command (output.gate): no output may replace it;
+    ``own``: a file of pldc's own that the command replaces (a build's manifest).
     """
     name = str(path)
     limit = cap.value()
-    fd, _ = _open_checked(name, what, cap)
+    fd, _ = _open_checked(name, what, cap, record=not own)
     try:
         chunks, total = [], 0
         while True:
@@ -126,6 +151,8 @@ def read_regular(path: str | Path, what: str = "input", cap: Cap = SPEC_BYTES) -
         return b"".join(chunks)
     except OSError as e:
         raise SpecError(Diagnostic(f"cannot read: {e.strerror or e}", file=name)) from None
+    except MemoryError:
+        raise SpecError(Diagnostic("ran out of memory reading it", file=name)) from None
     finally:
         os.close(fd)
 
@@ -146,7 +173,7 @@ def open_regular(path: str | Path, what: str = "input", cap: Cap = SPEC_BYTES) -
     return os.fdopen(fd, "rb")
 
 
-def _open_checked(name: str, what: str, cap: Cap) -> tuple[int, os.stat_result]:
+def _open_checked(name: str, what: str, cap: Cap, record: bool = True) -> tuple[int, os.stat_result]:
     from ..output import note_input
 
     limit = cap.value()
@@ -173,7 +200,8 @@ def _open_checked(name: str, what: str, cap: Cap) -> tuple[int, os.stat_result]:
     except BaseException:
         os.close(fd)
         raise
-    note_input(name, st)
+    if record:
+        note_input(name, st)
     return fd, st
 
 
