@@ -1,9 +1,12 @@
-"""The PsychoPy examples of docs/python-api.md run as written, in a real window.
+"""The PsychoPy examples of docs/python-api.md and README.md run as written, in a real window.
 
-Every ```python block of its "Live in PsychoPy" section that imports
-PsychoPy runs, unchanged, in a fresh interpreter on the tests' Xvfb, from the
-repository root (the examples load library specs by relative path), and
-must print what the display implies.
+Every ```python block of docs/python-api.md's "Live in PsychoPy" section that
+imports PsychoPy runs, unchanged, in a fresh interpreter on the tests' Xvfb,
+from the repository root (the examples load library specs by relative path),
+and must print what the display implies.  README.md's PsychoPy example runs
+after the README's first Python block (which loads its wheel.toml), in a
+folder holding that wheel.toml.  tests/test_docs_examples.py runs every other
+example of the docs and leaves these to this file.
 """
 
 from __future__ import annotations
@@ -81,3 +84,30 @@ def test_the_degrees_example_fills_the_window(printed):
     lines = printed[2]
     # 800 x 600 fits the 320 x 240 field 2.5 times; the field's 30 cm then span the window's 800 px.
     assert "2.500 px per field unit, 30.00 cm wide screen model" in lines
+
+
+README = ROOT / "README.md"
+
+
+def readme_blocks() -> tuple[str, str, str]:
+    """README.md's wheel.toml, its first Python block, and its PsychoPy block."""
+    text = README.read_text()
+    wheel = re.search(r"`wheel\.toml`:\s*```toml\n(.*?)```", text, re.S).group(1)
+    python = re.findall(r"```python\n(.*?)```", text, re.S)
+    first = next(b for b in python if "from psychopy import" not in b)
+    live = next(b for b in python if "from psychopy import" in b)
+    return wheel, first, live
+
+
+def test_the_readme_example_plays_the_wheel(tmp_path):
+    require_psychopy()
+    wheel, first, live = readme_blocks()
+    (tmp_path / "wheel.toml").write_text(wheel)
+    (tmp_path / "schema").symlink_to(ROOT / "schema")
+    code = "ns = {'__name__': '__main__'}\nimport sys\nfor c in sys.argv[1:]:\n    exec(compile(c, '<README>', 'exec'), ns)\n"
+    env = dict(os.environ, DISPLAY=xserver(), PYTHONPATH=str(ROOT))
+    done = subprocess.run([sys.executable, "-c", code, first, live], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-3000:]
+    frames = compiler.load(tmp_path / "wheel.toml").frame_count
+    # One refresh a frame (a 60 Hz display at 60 Hz); drops under Xvfb measure nothing.
+    assert re.search(rf"^{frames} refreshes, \d+ dropped$", done.stdout, re.M), done.stdout[-2000:]

@@ -1,0 +1,157 @@
+"""Every example in README.md and docs/*.md runs as shown.
+
+The rules an example follows (captions, console blocks and their elisions,
+spec blocks, Python blocks, blocks another test runs) are in the docstring of
+tests/docs_examples.py.  Each document runs in a scratch folder of its own,
+with a copy of the library.  ``PLDC_UPDATE_DOCS=1`` rewrites the output of
+console blocks that no longer match (after the command line changed on
+purpose); review the diff before committing it.  ``python
+tests/docs_examples.py`` prints how many examples there are of each kind.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+import docs_examples as dx
+
+DOCS = {doc.relative_to(dx.ROOT).as_posix(): doc for doc in dx.DOCUMENTS}
+
+
+def run_document(doc: Path, scratch: Path) -> tuple[list[str], dict[int, list[str]], dict[str, int]]:
+    """Run every example of doc in scratch: (problems, console rewrites, counts by kind)."""
+    dx.scratch_folder(scratch)
+    problems: list[str] = []
+    updates: dict[int, list[str]] = {}
+    counts = {"console": 0, "file": 0, "spec": 0, "python": 0, "run by another test": 0}
+    found = dx.blocks(doc)
+    python_so_far: list[str] = []
+    for n, block in enumerate(found):
+        if block.run_by:
+            counts["run by another test"] += 1
+            problems += missing_test(block)
+            continue
+        if block.caption:
+            counts["file"] += 1
+            target = scratch / block.caption
+            target.parent.mkdir(parents=True, exist_ok=True)
+            target.write_text(block.text, encoding="utf-8")
+            document = dx.top_keys(block)
+            used_later = any(block.caption in c.text for b in found[n + 1 :] for c in b.commands)
+            if document is not None and _is_spec_or_design(document) and not used_later:
+                problems += check(block, block.caption, scratch, warnings_allowed=False)
+            continue
+        if block.lang == "console":
+            counts["console"] += len(block.commands)
+            body, bad = run_console(block, scratch)
+            problems += bad
+            if body != block.body:
+                updates[block.line] = body
+        elif block.lang in ("toml", "json"):
+            counts["spec"] += 1
+            problems += check_spec_block(block, scratch)
+        elif block.lang == "python":
+            counts["python"] += 1
+            python_so_far.append(block.text)
+            status, printed = dx.run_python(python_so_far, scratch)
+            if status != 0:
+                problems.append(f"{block.where}: the Python example fails (with the earlier ones before it):\n{printed[-3000:]}")
+        elif block.lang not in ("", "text"):
+            problems.append(
+                f"{block.where}: a ```{block.lang} block is neither run nor named as run by a test: "
+                "make it a console, spec or python example, or put <!-- run by tests/test_NAME.py --> above it"
+            )
+    return problems, updates, counts
+
+
+def _is_spec_or_design(document: dict) -> bool:
+    return "pointlight" in document or "pointlight_design" in document
+
+
+def missing_test(block) -> list[str]:
+    path, function = block.run_by
+    test = dx.ROOT / path
+    if not test.is_file():
+        return [f"{block.where}: names {path}, which does not exist"]
+    if function and not re.search(rf"^def {re.escape(function)}\(", test.read_text(encoding="utf-8"), re.M):
+        return [f"{block.where}: names {path}::{function}, which has no such test"]
+    if not function and block.doc.name not in test.read_text(encoding="utf-8"):
+        return [f"{block.where}: names {path}, which does not read {block.doc.name}"]
+    return []
+
+
+def check(block, name: str, scratch: Path, warnings_allowed: bool) -> list[str]:
+    status, printed = dx.run_shell(f"pldc check {name}", scratch)
+    if status != 0 or (not warnings_allowed and any(": warning:" in line for line in printed)):
+        return [f"{block.where}: the spec shown does not pass pldc check cleanly:\n" + "\n".join(printed[-20:])]
+    return []
+
+
+def check_spec_block(block, scratch: Path) -> list[str]:
+    document = dx.top_keys(block)
+    if document is None:
+        return [f"{block.where}: the ```{block.lang} block does not parse (a spec, or part of one, must)"]
+    name = f".example-{block.line}.json"
+    if _is_spec_or_design(document):
+        name = f".example-{block.line}.{block.lang}"
+        (scratch / name).write_text(block.text, encoding="utf-8")
+        return check(block, name, scratch, warnings_allowed=False)
+    (scratch / name).write_text(json.dumps(dx.completed(document)), encoding="utf-8")
+    return check(block, name, scratch, warnings_allowed=True)
+
+
+def run_console(block, scratch: Path) -> tuple[list[str], list[str]]:
+    """Run a console block's commands: (its body as it should read, problems)."""
+    body: list[str] = []
+    problems: list[str] = []
+    for command in block.commands:
+        status, printed = dx.run_shell(command.text, scratch)
+        shows_error = any("error:" in line for line in command.expected)
+        if shows_error and status == 0:
+            problems.append(f"{block.where}: `{command.text}` shows an error but exits 0")
+        elif not shows_error and status != 0:
+            problems.append(f"{block.where}: `{command.text}` exits {status}:\n" + "\n".join(printed[-20:]))
+        if not dx.matches(command.expected, printed):
+            problems.append(
+                f"{block.where}: `{command.text}` prints\n" + "\n".join(printed[:40])
+                + "\n--- but the example shows ---\n" + "\n".join(command.expected)
+            )
+        body += command.lines + dx.refreshed(command.expected, printed)
+    return body, problems
+
+
+@pytest.mark.parametrize("name", sorted(DOCS))
+def test_the_examples_run_as_shown(name, tmp_path):
+    doc = DOCS[name]
+    problems, updates, counts = run_document(doc, tmp_path / doc.stem)
+    if dx.UPDATE and updates:
+        dx.rewrite_outputs(doc, updates)
+        problems = [p for p in problems if " prints\n" not in p]
+    print(f"{name}: {counts}")
+    assert not problems, "\n\n".join(problems)
+
+
+def test_matching_elides_lines_and_text():
+    assert dx.matches(["a", "...", "z"], ["a", "b", "c", "z"])
+    assert dx.matches(["a", "...", "z"], ["a", "z"])
+    assert not dx.matches(["a", "z"], ["a", "b", "z"])
+    assert dx.matches(["built (...)"], ["built (2.5 s)"])
+    assert not dx.matches(["built (...)"], ["built 2.5 s"])
+    assert dx.matches([], [])
+    assert not dx.matches([], ["a warning"])
+
+
+def test_an_update_keeps_the_elisions():
+    assert dx.refreshed(["a", "...", "z"], ["b", "c", "d", "y"]) == ["b", "...", "y"]
+    assert dx.refreshed(["one"], ["two"]) == ["two"]
+    assert dx.refreshed([], [str(i) for i in range(30)]) == [str(i) for i in range(10)] + ["..."]
+
+
+def test_every_document_has_its_examples_counted():
+    census = dx.census()
+    assert set(census) == set(DOCS)
+    assert sum(sum(c.values()) for c in census.values()) > 50
