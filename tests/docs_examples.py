@@ -203,8 +203,29 @@ def scratch_folder(path: Path) -> Path:
     return path
 
 
+def tools_folder() -> str | None:
+    """A folder holding an `ffmpeg` when the machine has none on PATH: the one pldc itself runs."""
+    if shutil.which("ffmpeg"):
+        return None
+    try:
+        import imageio_ffmpeg
+
+        exe = Path(imageio_ffmpeg.get_ffmpeg_exe())
+    except (ImportError, RuntimeError):
+        return None
+    folder = Path(os.environ.get("TMPDIR", "/tmp")) / f"pldc-docs-tools-{os.getuid()}"
+    folder.mkdir(exist_ok=True)
+    link = folder / "ffmpeg"
+    if not link.exists():
+        link.symlink_to(exe)
+    return str(folder)
+
+
 def environment() -> dict[str, str]:
     bin_dir = str(Path(sys.executable).parent)
+    tools = tools_folder()
+    if tools:
+        bin_dir += os.pathsep + tools
     env = {
         "PATH": bin_dir + os.pathsep + os.environ.get("PATH", "/usr/bin:/bin"),
         "PYTHONPATH": str(ROOT),
