@@ -2,7 +2,7 @@
 
 How a document's examples are written so that tests/test_docs_examples.py
 runs them (each document in a scratch folder of its own that holds a copy of
-``library/`` and ``schema/``, its blocks in the order they stand):
+``library/``, ``schema/`` and ``tests/bad/`` (the corpus of mistakes), its blocks in the order they stand):
 
 - A fenced block preceded by a caption line naming a file, such as
   "`wheel.toml`:", is that file: it is written into the scratch folder, and
@@ -198,7 +198,7 @@ def refreshed(expected: list[str], actual: list[str]) -> list[str]:
 
 def scratch_folder(path: Path) -> Path:
     path.mkdir(parents=True, exist_ok=True)
-    for name in ("library", "schema"):
+    for name in ("library", "schema", "tests/bad"):
         shutil.copytree(ROOT / name, path / name, dirs_exist_ok=True)
     return path
 
