@@ -18,7 +18,8 @@ runs them (each document in a scratch folder of its own that holds a copy of
   design (it has ``pointlight`` or ``pointlight_design``) must pass
   ``pldc check`` with no warning; one that is part of a spec (some tables of
   it) is completed with the least display it needs and checked the same
-  way, warnings allowed.
+  way, warnings allowed.  One that is neither (a manifest shown as pldc
+  writes it) must parse, and is shown, not run.
 - A ```python block runs, after the document's earlier Python blocks, in a
   fresh interpreter in the scratch folder, and must not raise.
 - An HTML comment ``<!-- run by tests/test_NAME.py -->`` (or
@@ -281,6 +282,14 @@ def top_keys(block: Block) -> dict | None:
     except (tomllib.TOMLDecodeError, json.JSONDecodeError):
         return None
     return None
+
+
+SPEC_KEYS = {"$schema", "pointlight", "display", "dot", "figure", "apparatus"}
+
+
+def is_spec_part(document: dict) -> bool:
+    """Some tables of a spec (checked once completed), not another kind of file (shown)."""
+    return bool(document) and set(document) <= SPEC_KEYS
 
 
 def completed(document: dict) -> dict:

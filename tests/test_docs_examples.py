@@ -100,6 +100,8 @@ def check_spec_block(block, scratch: Path) -> list[str]:
         name = f".example-{block.line}.{block.lang}"
         (scratch / name).write_text(block.text, encoding="utf-8")
         return check(block, name, scratch, warnings_allowed=False)
+    if not dx.is_spec_part(document):
+        return []  # another kind of file, shown as pldc writes it
     (scratch / name).write_text(json.dumps(dx.completed(document)), encoding="utf-8")
     return check(block, name, scratch, warnings_allowed=True)
 
