@@ -251,7 +251,8 @@ def run_shell(command: str, cwd: Path, timeout_s: float = 600) -> tuple[int, lis
             ["bash", "-c", command], cwd=cwd, env=environment(), stdin=subprocess.DEVNULL,
             stdout=sink, stderr=subprocess.STDOUT, timeout=timeout_s,
         )
-    text = out.read_bytes().decode("utf-8", "replace")
+    # Carriage returns dropped: a terminal shows "\r\n" and "\n\r" (bwbasic's) as one line end.
+    text = out.read_bytes().decode("utf-8", "replace").replace("\r", "")
     out.unlink()
     text = text.replace(str(cwd) + os.sep, "").replace(str(cwd), ".")
     return done.returncode, [line.rstrip() for line in text.splitlines()]
