@@ -263,3 +263,62 @@ def test_a_design_file_gives_the_stimuli_and_the_timeline(tmp_path):
     assert [(r["condition"], r["name"], r["speed"], r["design"], r["response"]) for r in rows] == [
         (1, "circle-fast", "fast", "speeds", "j"), (2, "circle-slow", "slow", "speeds", "f")]
     assert [r["stimulus_sha256"] for r in rows] == [web.ir_sha256(ir.from_json(s)) for s in stimuli]
+
+
+WEB_DOC = ROOT / "docs" / "web.md"
+
+
+def doc_block(lang: str) -> str:
+    """The one ```lang block of docs/web.md."""
+    import re
+
+    (block,) = re.findall(rf"```{lang}\n(.*?)```", WEB_DOC.read_text(), re.S)
+    return block
+
+
+def local_jspsych(page: str, out: Path) -> str:
+    """The docs' page with jsPsych from node_modules instead of unpkg, so that no request leaves it."""
+    rel = os.path.relpath(JSPSYCH, out)
+    page = page.replace('src="https://unpkg.com/jspsych@8.3.0"', f'src="{rel}/dist/index.browser.js"')
+    page = page.replace("https://unpkg.com/jspsych@8.3.0/", f"{rel}/")
+    assert "unpkg" not in page
+    return page
+
+
+def run_answering(page: Path, keys: str) -> list:
+    steps = [{"goto": page.as_uri()}]
+    for i, key in enumerate(keys):
+        steps += [trial_started(i), {"press": key}]
+    steps += [{"waitFor": f"jsPsych.data.get().count() === {len(keys)}", "timeoutMs": 120000},
+              {"eval": "jsPsych.data.get().values()"}]
+    result = webdriver.run(steps)
+    assert result["requests"] == [] and result["errors"] == []
+    return result["results"][-1]
+
+
+def test_the_complete_experiment_of_web_md_runs(tmp_path):
+    """docs/web.md's "A complete experiment", as written, beside what pldc jspsych writes."""
+    out = write_plugin(tmp_path)
+    page = out / "doc-experiment.html"
+    page.write_text(local_jspsych(doc_block("html"), out))
+    rows = run_answering(page, "fjf")
+    assert sorted(r["stimulus"] for r in rows) == ["circle", "rim-and-hub", "three-dots"]
+    assert [r["response"] for r in rows] == ["f", "j", "f"]
+    assert all(r["display"] == r["stimulus"] for r in rows)  # the data the example adds
+
+
+def test_the_timeline_of_conditions_of_web_md_runs(tmp_path):
+    """docs/web.md's own page over a design's conditions (POINTLIGHT_CONDITIONS), as written."""
+    conditions = tmp_path / "conditions.json"
+    conditions.write_text(json.dumps(CONDITIONS))
+    out = tmp_path / "exp"
+    argv = ["jspsych", "--out", str(out), "--conditions", str(conditions), "--jspsych", os.path.relpath(JSPSYCH, out), *TWO_SPECS]
+    assert main(argv) == 0
+    page = out / "doc-timeline.html"
+    page.write_text(
+        f'<!DOCTYPE html><html><head><meta charset="utf-8">\n<script src="{os.path.relpath(JSPSYCH, out)}/dist/index.browser.js"></script>\n'
+        '<script src="plugin-pointlight.js"></script><script src="stimuli.js"></script><script src="conditions.js"></script>\n'
+        "</head><body><script>\nconst jsPsych = initJsPsych();\n" + doc_block("js") + "</script></body></html>\n"
+    )
+    rows = run_answering(page, "fjf")
+    assert sorted((r["condition"], r["stimulus"]) for r in rows) == sorted((c["condition"], c["name"]) for c in CONDITIONS)
