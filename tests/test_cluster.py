@@ -181,3 +181,42 @@ def test_without_dask_the_option_says_how_to_install(tmp_path, library, monkeypa
     monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed -> ImportError
     r = pldc("verify", tmp_path, "--dask", "local:2")
     assert r.code == 2 and "pip install 'pointlight-dsl[dask]'" in r.err
+
+
+SLURM_STAND_IN = '''"""dask_jobqueue's SLURMCluster where there is no SLURM: a LocalCluster, one worker a job."""
+from distributed import LocalCluster
+
+
+class SLURMCluster(LocalCluster):
+    def __init__(self, queue=None, account=None, cores=1, processes=1, memory=None, walltime=None,
+                 job_extra_directives=(), python=None, **kwargs):
+        super().__init__(n_workers=0, threads_per_worker=cores, processes=True, dashboard_address=None, **kwargs)
+
+    def scale(self, jobs=0, **kwargs):
+        return super().scale(min(jobs, 2))  # two worker processes here, not 32 SLURM jobs
+'''
+
+
+def test_the_slurm_script_of_cluster_md_builds(library, tmp_path):
+    """docs/cluster.md's build_on_slurm.py, unchanged, with SLURMCluster stood in for by a LocalCluster.
+
+    The stand-in takes the script's arguments and starts at most two local
+    worker processes; the script's DaskExecutor, build and summary are the real ones.
+    """
+    import re
+    import subprocess
+
+    text = (LIBRARY.parent / "docs" / "cluster.md").read_text()
+    script = next(b for b in re.findall(r"```python\n(.*?)```", text, re.S) if "build_on_slurm.py" in b)
+    work = tmp_path / "login-node"
+    work.mkdir()
+    shutil.copytree(library, work / "library")
+    (work / "build_on_slurm.py").write_text(script)
+    (work / "dask_jobqueue.py").write_text(SLURM_STAND_IN)
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(work), str(LIBRARY.parent)]))
+    done = subprocess.run([sys.executable, "build_on_slurm.py"], cwd=work, env=env, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-3000:]
+    manifest = json.loads((work / "build" / "library" / "pldc-manifest.json").read_text())
+    assert {e["backend"] for e in manifest["outputs"]} == {"csv", "svg", "mp4"}
+    assert len(manifest["outputs"]) == 3 * len(list((work / "library").rglob("*.toml")))
+    assert "built" in done.stdout
