@@ -324,8 +324,12 @@ def kind(block: Block) -> str:
         return "run by another test"
     if block.caption:
         return "file"
-    if block.lang in ("console", "toml", "json", "python"):
-        return {"toml": "spec", "json": "spec"}.get(block.lang, block.lang)
+    if block.lang in ("toml", "json"):
+        document = top_keys(block)
+        spec = document is not None and ("pointlight" in document or "pointlight_design" in document or is_spec_part(document))
+        return "spec" if spec or document is None else "shown"
+    if block.lang in ("console", "python"):
+        return block.lang
     return "shown"
 
 

@@ -52,7 +52,7 @@ def run_document(doc: Path, scratch: Path) -> tuple[list[str], dict[int, list[st
             if body != block.body:
                 updates[block.line] = body
         elif block.lang in ("toml", "json"):
-            counts["spec"] += 1
+            counts["spec"] += dx.kind(block) == "spec"
             problems += check_spec_block(block, scratch)
         elif block.lang == "python":
             counts["python"] += 1
@@ -153,7 +153,10 @@ def test_an_update_keeps_the_elisions():
     assert dx.refreshed([], [str(i) for i in range(30)]) == [str(i) for i in range(10)] + ["..."]
 
 
-def test_every_document_has_its_examples_counted():
+def test_every_document_has_its_examples_counted(capsys):
     census = dx.census()
     assert set(census) == set(DOCS)
-    assert sum(sum(c.values()) for c in census.values()) > 50
+    total = sum(sum(c.values()) for c in census.values())
+    assert total > 90  # 96 when this was written: fewer means examples stopped being recognised
+    with capsys.disabled():
+        print(f"\n{total} examples in README.md and docs/*.md")

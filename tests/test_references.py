@@ -39,8 +39,10 @@ NUMBER = re.compile(r"§?(\d+(?:\.\d+)?)")
 
 def tracked_files() -> list[Path]:
     try:
+        # Tracked files and new ones not yet added (but not what .gitignore leaves out).
         out = subprocess.run(
-            ["git", "ls-files", "-z"], cwd=ROOT, capture_output=True, check=True, timeout=60
+            ["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard"],
+            cwd=ROOT, capture_output=True, check=True, timeout=60,
         ).stdout
         names = [n for n in out.decode("utf-8", "surrogateescape").split("\0") if n]
         paths = [ROOT / n for n in names]
