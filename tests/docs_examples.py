@@ -76,11 +76,15 @@ class Block:
 
     @property
     def where(self) -> str:
-        return f"{self.doc.relative_to(ROOT)}:{self.line}"
+        return f"{shown_path(self.doc)}:{self.line}"
 
     @property
     def text(self) -> str:
         return "".join(line + "\n" for line in self.body)
+
+
+def shown_path(doc: Path) -> str:
+    return doc.relative_to(ROOT).as_posix() if doc.is_relative_to(ROOT) else str(doc)
 
 
 def blocks(doc: Path) -> list[Block]:
@@ -91,7 +95,7 @@ def blocks(doc: Path) -> list[Block]:
         m = FENCE.match(lines[i])
         if not m:
             if lines[i].startswith("    $ "):
-                raise ValueError(f"{doc.relative_to(ROOT)}:{i + 1}: a $ command in an indented block: fence it as ```console")
+                raise ValueError(f"{shown_path(doc)}:{i + 1}: a $ command in an indented block: fence it as ```console")
             i += 1
             continue
         fence, lang = m.group(1), m.group(2)

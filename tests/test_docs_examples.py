@@ -160,3 +160,20 @@ def test_every_document_has_its_examples_counted(capsys):
     assert total > 90  # 96 when this was written: fewer means examples stopped being recognised
     with capsys.disabled():
         print(f"\n{total} examples in README.md and docs/*.md")
+
+
+def test_an_update_rewrites_only_the_outputs_of_a_console_block(tmp_path):
+    doc = tmp_path / "example.md"
+    doc.write_text(
+        "Text.\n\n```console\n$ echo one; echo two; echo three   # a comment\nstale\n$ true\n```\n\n"
+        "`note.txt`:\n\n```text\nkept\n```\n\n```console\n$ cat note.txt\nkept\n```\n"
+    )
+    problems, updates, counts = run_document(doc, tmp_path / "scratch")
+    assert len(problems) == 1 and "prints" in problems[0]
+    assert counts["console"] == 3 and counts["file"] == 1
+    dx.rewrite_outputs(doc, updates)
+    assert doc.read_text() == (
+        "Text.\n\n```console\n$ echo one; echo two; echo three   # a comment\none\ntwo\nthree\n$ true\n```\n\n"
+        "`note.txt`:\n\n```text\nkept\n```\n\n```console\n$ cat note.txt\nkept\n```\n"
+    )
+    assert run_document(doc, tmp_path / "again")[0] == []
