@@ -95,10 +95,10 @@ def test_page_embeds_the_ir_the_options_and_the_shared_evaluator(tmp_path):
     (options,) = [json.loads(text) for a, text in p.scripts if a.get("id") == "pointlight-options"]
     assert options == {
         "width_px": 640, "height_px": 480, "device_px": None, "fill": False, "dot_radius_field": 1.5,
-        "dot_colour": "#ffffff", "background": "#000000", "loop": True,
+        "dot_colour": "#ffffff", "background": "#000000", "loop": True, "refresh_policy": "hold",
     }
     code = [text for a, text in p.scripts if "type" not in a]
-    assert [c.strip() for c in code] == [web.script("pointlight.js").strip(), web.script("player.js").strip()]
+    assert [c.strip() for c in code] == [web.page_script(n).strip() for n in ("pointlight.js", "timing.js", "player.js")]
     # Metadata: the title, the spec's bytes' SHA-256, the IR's.
     assert re.search(r"<title>(.*)</title>", out.read_text()).group(1) == display.title
     assert p.meta["pointlight:spec-sha256"] == hashlib.sha256(spec.read_bytes()).hexdigest()
@@ -141,7 +141,7 @@ def test_script_breaking_text_in_the_ir_stays_inside_its_json(tmp_path):
                    description="<!-- & \u2028 é")
     out = render_display(d, tmp_path / "x.html")
     p = parts(out)
-    assert len(p.scripts) == 4
+    assert len(p.scripts) == 5
     (ir_json,) = [t for a, t in p.scripts if a.get("id") == "pointlight-ir"]
     assert ir.from_json(unpack(json.loads(ir_json))) == d
 
@@ -169,7 +169,7 @@ def test_bad_options_are_exit_2_and_write_nothing(tmp_path, capsys, argv, messag
 
 def test_every_library_display_is_under_50_kB(tmp_path):
     sizes, components = {}, {}
-    core = len(web.script("pointlight.js").encode()) + len(web.script("player.js").encode())
+    core = sum(len(web.page_script(n).encode()) for n in ("pointlight.js", "timing.js", "player.js"))
     for spec in LIBRARY_SPECS:
         out = tmp_path / (spec.stem + ".html")
         assert main(["compile", str(spec), "--backend", "html", "-o", str(out), "--controls"]) == 0

@@ -40,7 +40,7 @@ def test_pldc_jspsych_writes_the_plugin_and_an_example(tmp_path):
     assert sorted(p.name for p in out.iterdir()) == ["index.html", "plugin-pointlight.js", "stimuli.js"]
     plugin = (out / "plugin-pointlight.js").read_text()
     # One evaluator: the plugin file carries pointlight.js once, then the plugin.
-    assert plugin.count(web.script("pointlight.js")) == 1
+    assert plugin.count(web.script("pointlight.js")) == 1 and plugin.count(web.script("timing.js")) == 1
     assert "PLDC_VERSION" not in plugin and "function compile(ir)" in web.script("pointlight.js")
     assert "function compile(" not in web.script("plugin.js")
     # The stimuli are the IR that pldc ir prints.

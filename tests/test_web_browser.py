@@ -223,7 +223,8 @@ def test_playback_advances_at_the_displays_rate(tmp_path):
     path = html_of(spec, tmp_path, "--controls")
     a, b = tmp_path / "a.png", tmp_path / "b.png"
     sample = "({count: pointlightPlayer.state.clock.count, ms: pointlightPlayer.state.clock.lastShownMs, " \
-             "anchor: pointlightPlayer.state.clock.anchorMs, now: performance.now(), stats: pointlightPlayer.stats(), " \
+             "anchor: pointlightPlayer.state.clock.anchorMs, from: pointlightPlayer.state.clock.anchorCount, " \
+             "interval: pointlightPlayer.timing().refresh_interval_ms, now: performance.now(), stats: pointlightPlayer.stats(), " \
              "frame: pointlightPlayer.state.frame, counter: document.getElementById('pointlight-counter').textContent})"
     out = webdriver.run([
         {"goto": path.as_uri() + "#play"},
@@ -252,10 +253,11 @@ def test_playback_advances_at_the_displays_rate(tmp_path):
     for png, frame in ((a, fa), (b, fb)):
         p = mapping.to_pixels(evaluate.positions(d)[frame, 0])
         assert np.abs(centroids(png, p[None], 6)[0] - p).max() < 0.5
-    # The count is the frame due at the animation frame's timestamp: 60 a
-    # second of those timestamps, whatever Chromium's refresh did.
+    # The count is that of the refresh the animation frame's timestamp falls
+    # on, counted with the refresh interval measured before playback (the
+    # 60 Hz display divides Chromium's 60 Hz: one frame a refresh).
     rate = d.frame_rate_hz
-    assert s1["count"] == math.floor((s1["ms"] - s1["anchor"]) * rate / 1000 + 0.5)
+    assert s1["count"] == s1["from"] + math.floor((s1["ms"] - s1["anchor"]) / s1["interval"] + 0.5)
     # Every frame due after frame 0 (on screen before play began) was shown
     # or counted as skipped, and the frame on screen follows the count.
     assert s1["stats"]["frames_shown"] + s1["stats"]["frames_dropped"] == s1["count"]

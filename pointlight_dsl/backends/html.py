@@ -54,6 +54,49 @@ def add_arguments(group: argparse._ArgumentGroup) -> None:
     group.add_argument("--dot-colour", "--dot-color", dest="dot_colour", default="white", metavar="COLOUR", help="dot colour (default white)")
     group.add_argument("--background", default="black", metavar="COLOUR", help="background colour (default black)")
     group.add_argument("--controls", action="store_true", help="show a frame counter and a slider under the canvas")
+    add_timing_arguments(group)
+
+
+def add_timing_arguments(group: argparse._ArgumentGroup) -> None:
+    """Timing (docs/timing.md): the refresh is measured when the page opens, never assumed."""
+    group.add_argument("--refresh-policy", choices=("hold", "time"), default="hold",
+                       help="when the display's rate does not divide the measured refresh: hold every frame the same "
+                       "whole number of refreshes (the tempo changes; default) or show the frame due at each refresh's time")
+    group.add_argument("--expected-refresh-hz", type=float, default=None, metavar="HZ",
+                       help="the refresh rate the screen should have: a measured rate 2%% or more away is recorded as a warning")
+    group.add_argument("--frame-log", action="store_true", help="log every refresh (pointlightPlayer.frameLog())")
+    group.add_argument("--photodiode", default=None, metavar="CORNER",
+                       help="draw the photodiode patch in this corner (top-left, top-right, bottom-left, bottom-right, or tl, tr, bl, br)")
+    group.add_argument("--photodiode-size", type=int, default=None, metavar="PX", help="the patch's side in CSS px (default 40)")
+
+
+def timing_options(job, display: Display, width_px: int, height_px: int, radius_field: float) -> dict:
+    """The page's timing options; a warning when dots reach the photodiode patch."""
+    o = job.options
+    out = {"refresh_policy": getattr(o, "refresh_policy", "hold")}
+    expected = getattr(o, "expected_refresh_hz", None)
+    if expected is not None and not (math.isfinite(expected) and expected > 0):
+        raise SpecError(Diagnostic(f"html: --expected-refresh-hz must be a positive number of hertz, got {expected:g}"))
+    if expected is not None:
+        out["expected_refresh_hz"] = expected
+    if getattr(o, "frame_log", False):
+        out["frame_log"] = True
+    corner = getattr(o, "photodiode", None)
+    if corner is not None:
+        from ..evaluate import positions
+        from ..raster import PixelMapping
+        from . import photodiode
+
+        try:
+            patch = photodiode.parse(corner, getattr(o, "photodiode_size", None), width_px, height_px)
+        except ValueError as e:
+            raise SpecError(Diagnostic(f"html: --photodiode: {e}")) from None
+        mapping = PixelMapping(width_px, height_px, display.field)
+        if patch.reached_by(mapping.to_pixels(positions(display)), radius_field * mapping.scale + 1):
+            job.warn("html: " + patch.warning())
+        out["photodiode"] = patch.corner
+        out["photodiode_size_px"] = patch.size_px
+    return out
 
 
 def render(job) -> None:
@@ -79,6 +122,7 @@ def render(job) -> None:
         "background": _colour(opts.background, "--background"),
         "loop": True,
     }
+    options.update(timing_options(job, display, width_px, height_px, options["dot_radius_field"]))
     spec_sha256 = getattr(job.source, "sha256", None)
     with job.outputs.open() as f:
         f.write(page(display, options, spec_sha256, controls=bool(opts.controls)).encode("utf-8"))
@@ -198,7 +242,7 @@ def page(display: Display, options: dict, spec_sha256: str | None, controls: boo
             '<input id="pointlight-slider" type="range" min="0" max="0" step="1" value="0" aria-label="frame"></div>'
         )
     body_class = ' class="fill"' if options["fill"] else ""
-    scripts = [web.script("pointlight.js"), web.script("player.js")]
+    scripts = [web.page_script(n) for n in ("pointlight.js", "timing.js", "player.js")]
     assert not any("</script" in s.lower() for s in scripts)  # they are inlined
     return "\n".join(
         [

@@ -33,6 +33,7 @@ from ..diagnostics import Diagnostic, SpecError, did_you_mean
 from ..evaluate import frame_total, iter_visible
 from ..raster import MAX_RADIUS_PX, DiscRenderer, PixelMapping
 from ..signals import held_back
+from . import photodiode
 
 DEFAULT_SIZE = "640x480"
 DEFAULT_RADIUS_PX = 3.0
@@ -84,6 +85,8 @@ def add_arguments(group: argparse._ArgumentGroup) -> None:
     group.add_argument("--preset", default=DEFAULT_PRESET, help=f"encoder preset (default {DEFAULT_PRESET})")
     group.add_argument("--crf", type=float, default=DEFAULT_CRF, help=f"constant rate factor, lower is better (default {DEFAULT_CRF}; ignored with --lossless)")
     group.add_argument("--threads", type=int, default=ENCODER_THREADS, metavar="N", help=f"encoder threads (default {ENCODER_THREADS}, so the bytes do not depend on the machine; 0: as many as the machine suits, faster on big machines)")
+    group.add_argument("--photodiode", default=None, metavar="CORNER", help="draw the photodiode patch in this corner (top-left, top-right, bottom-left, bottom-right; or tl, tr, bl, br): white on even frames, black on odd (docs/timing.md)")
+    group.add_argument("--photodiode-size", type=int, default=None, metavar="PX", help="the photodiode patch's side in pixels (default 40)")
     group.add_argument("--pix-fmt", default=None, metavar="FMT", help="pixel format stored in the file (default yuv420p; lossless: gray or rgb24)")
 
 
@@ -307,6 +310,7 @@ class Plan:
     background: tuple[int, ...]
     settings: EncoderSettings
     fidelity: str
+    photodiode: "photodiode.Patch | None" = None
 
 
 def _apparatus(job):
@@ -396,7 +400,11 @@ def plan(job) -> Plan:
         metadata=tuple(metadata),
     )
     channels = 1 if grey else 3
-    return Plan(width, height, radius, dot[:channels], bg[:channels], settings, o.fidelity)
+    try:
+        patch = photodiode.parse(getattr(o, "photodiode", None), getattr(o, "photodiode_size", None), width, height)
+    except ValueError as e:
+        raise SpecError(Diagnostic(f"--photodiode: {e}")) from None
+    return Plan(width, height, radius, dot[:channels], bg[:channels], settings, o.fidelity, patch)
 
 
 def renderer_for(display, p: Plan) -> DiscRenderer:
@@ -410,16 +418,41 @@ def frames_per_block(settings: EncoderSettings) -> int:
     return max(1, BLOCK_BYTES // bytes_per_frame)
 
 
-def blocks(display, p: Plan) -> Iterator[np.ndarray]:
-    """The display's frames in blocks, ready for the encoder."""
+def blocks(display, p: Plan, warn=None) -> Iterator[np.ndarray]:
+    """The display's frames in blocks, ready for the encoder (``warn``: called
+    once with a message if dots reach the photodiode patch)."""
     total = frame_total(display, p.fidelity)
     # Only the visible samples are evaluated and drawn (docs/format.md §7.3).
     chunks = (
         (start, min(start + CHUNK_FRAMES, total), frames, xy)
         for start, frames, _, xy in iter_visible(display, CHUNK_FRAMES, p.fidelity)
     )
+    if p.photodiode is not None:
+        chunks = _watch_patch(chunks, PixelMapping(p.width_px, p.height_px, display.field), p, warn)
     # One buffer: each block is written out before the next is drawn.
-    return renderer_for(display, p).sample_blocks(chunks, frames_per_block(p.settings), ring=1)
+    out = renderer_for(display, p).sample_blocks(chunks, frames_per_block(p.settings), ring=1)
+    return out if p.photodiode is None else _with_patch(out, p.photodiode, p.dot)
+
+
+def _watch_patch(chunks, mapping: PixelMapping, p: Plan, warn):
+    warned = False
+    for chunk in chunks:
+        if not warned and p.photodiode.reached_by(mapping.to_pixels(chunk[3]), p.radius_px + 1):
+            warned = True
+            if warn is not None:
+                warn(p.photodiode.warning())
+        yield chunk
+
+
+def _with_patch(blocks_: Iterator[np.ndarray], patch, dot: tuple[int, ...]) -> Iterator[np.ndarray]:
+    """Each frame with the patch at its level: white on even frames, black on odd."""
+    left, top, right, bottom = patch.box
+    count = 0
+    for block in blocks_:
+        for i in range(len(block)):
+            block[i, top:bottom, left:right] = patch.level(count + i)
+        count += len(block)
+        yield block
 
 
 def render(job) -> None:
@@ -431,6 +464,6 @@ def render(job) -> None:
         raise SpecError(Diagnostic("the display has no frames: nothing to encode"))
     tmp = job.outputs.temp_path()
     with job.progress(total, "mp4") as bar, Encoder(p.settings, tmp, shown_as=str(job.outputs.primary)) as enc:
-        for block in blocks(display, p):
+        for block in blocks(display, p, job.warn):
             enc.write(block)
             bar.update(len(block))

@@ -67,9 +67,12 @@ def add_arguments(parser: argparse.ArgumentParser, command: str) -> None:
 
 
 def plugin_source() -> str:
-    """plugin-pointlight.js: the evaluator, then the plugin."""
+    """plugin-pointlight.js: the evaluator, the timing, then the plugin."""
     plugin = web.script("plugin.js").replace("PLDC_VERSION", __version__)
-    return f"/* plugin-pointlight.js, written by pldc {__version__}: pointlight.js, then plugin.js */\n" + web.script("pointlight.js") + "\n" + plugin
+    return (
+        f"/* plugin-pointlight.js, written by pldc {__version__}: pointlight.js, timing.js, then plugin.js */\n"
+        + web.script("pointlight.js") + "\n" + web.script("timing.js") + "\n" + plugin
+    )
 
 
 def stimuli_source(irs: list[dict]) -> str:

@@ -21,7 +21,7 @@ from typing import Any
 
 from ..ir import Display, to_json
 
-SCRIPTS = ("pointlight.js", "player.js", "plugin.js")
+SCRIPTS = ("pointlight.js", "timing.js", "player.js", "plugin.js")
 
 
 def script(name: str) -> str:
@@ -29,6 +29,27 @@ def script(name: str) -> str:
     if name not in SCRIPTS:
         raise ValueError(f"no script {name!r}; scripts: {', '.join(SCRIPTS)}")
     return resources.files(__name__).joinpath(name).read_text(encoding="utf-8")
+
+
+def page_script(name: str) -> str:
+    """A script as a page inlines it: whole-line comments, blank lines and
+    indentation left out (the package keeps the commented source).  Safe for
+    these files: no template literal spans lines and no line begins inside a
+    string."""
+    out, in_block = [], False
+    for line in script(name).splitlines():
+        text = line.strip()
+        if in_block:
+            in_block = "*/" not in text
+            text = "" if in_block else text.split("*/", 1)[1].strip()
+        elif text.startswith("//"):
+            text = ""
+        elif text.startswith("/*"):
+            in_block = "*/" not in text
+            text = "" if in_block else text.split("*/", 1)[1].strip()
+        if text:
+            out.append(text)
+    return "\n".join(out) + "\n"
 
 
 def js_number(x: float | int) -> str:

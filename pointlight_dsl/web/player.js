@@ -6,10 +6,17 @@
  * l toggles looping.  URL fragment: #frame=K opens paused on frame K,
  * #play starts at once; otherwise frame 0 waits for space or a click.
  * window.pointlightPlayer is the running player (tests and the console).
+ *
+ * Timing (timing.js, docs/timing.md): the refresh is measured when the page
+ * opens, before playback starts; frames then follow the refresh schedule of
+ * the chosen policy ("hold" or "time"), refresh numbers come from the
+ * elapsed time (a dropped refresh costs no phase), and with frame_log every
+ * refresh is logged (pointlightPlayer.frameLog()).
  */
 (function () {
   "use strict";
   const P = Pointlight;
+  const T = P.timing;
   const ir = JSON.parse(document.getElementById("pointlight-ir").textContent);
   const opts = JSON.parse(document.getElementById("pointlight-options").textContent);
   const model = P.compile(ir);
@@ -22,7 +29,12 @@
     frame: 0,
     paused: true,
     loop: opts.loop,
-    clock: new P.Clock(model.frameRateHz),
+    // Until the refresh is measured: a clock at the display's own rate (nothing plays yet).
+    clock: new T.RefreshClock(T.schedule(model.frameRateHz, model.frameRateHz, opts.refresh_policy), 1000 / model.frameRateHz, false),
+    refresh: null, // the measurement: refresh_interval_ms, refresh_interval_iqr_ms, refresh_hz, refresh_intervals
+    schedule: null,
+    timingWarnings: [],
+    wantPlay: false,
     evalMs: [], // ms spent evaluating each of the latest frames drawn while playing
     raf: null,
   };
@@ -46,6 +58,18 @@
     render(false);
   }
 
+  function measured(summary) {
+    state.refresh = summary;
+    state.schedule = T.schedule(model.frameRateHz, summary.refresh_hz, opts.refresh_policy);
+    if (state.schedule.warning) state.timingWarnings.push(state.schedule.warning);
+    const expected = opts.expected_refresh_hz;
+    if (expected && Math.abs(summary.refresh_hz - expected) > T.REFRESH_TOLERANCE * expected) {
+      state.timingWarnings.push("measured refresh " + summary.refresh_hz.toFixed(2) + " Hz, expected " + expected + " Hz");
+    }
+    state.clock = new T.RefreshClock(state.schedule, summary.refresh_interval_ms, !!opts.frame_log);
+    if (state.wantPlay) { state.wantPlay = false; state.paused = true; play(); }
+  }
+
   function radiusPx() {
     return opts.dot_radius_field * map.scale;
   }
@@ -58,6 +82,7 @@
       if (state.evalMs.length > 7200) state.evalMs.splice(0, 3600); // the last minute or two
     }
     P.draw(ctx, model, map, xy, shown, { background: opts.background, dot: opts.dot_colour, radiusPx: radiusPx() });
+    if (opts.photodiode) T.drawPhotodiode(ctx, T.photodiodeBox(opts.photodiode, opts.photodiode_size_px, map.widthPx, map.heightPx), state.paused ? state.frame : state.clock.count);
     const counter = document.getElementById("pointlight-counter");
     if (counter) {
       counter.textContent = "frame " + state.frame + " / " + (frames - 1) + (state.clock.skipped ? "  (" + state.clock.skipped + " skipped)" : "");
@@ -84,6 +109,7 @@
 
   function play() {
     if (!state.paused) return;
+    if (state.refresh === null) { state.wantPlay = true; state.paused = false; return; } // after the measurement
     if (!state.loop && state.frame >= frames - 1) state.frame = 0;
     state.paused = false;
     // The running count starts from the frame on screen; the next animation
@@ -94,6 +120,7 @@
 
   function pause() {
     state.paused = true;
+    state.wantPlay = false;
     if (state.raf !== null) cancelAnimationFrame(state.raf);
     state.raf = null;
   }
@@ -161,7 +188,14 @@
     mapping: function () { return map; },
     radiusPx: radiusPx,
     stats: function () { return state.clock.stats(); },
+    /* The refresh measured, the schedule's policy and the timing warnings. */
+    timing: function () {
+      return Object.assign({ refresh_policy: opts.refresh_policy, refresh_divides: state.schedule ? state.schedule.divides : null, warnings: state.timingWarnings.slice() }, state.refresh);
+    },
+    /* Every refresh since playback began (with frame_log): refresh, t_ms, frame, status. */
+    frameLog: function () { return state.clock.log.slice(); },
   };
   layout();
+  T.measureRefresh(measured);
   fromFragment();
 })();

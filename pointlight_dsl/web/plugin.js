@@ -6,6 +6,12 @@
  * frame in the browser (float64, drift and visibility included): the frame
  * shown is the one due at each animation frame's timestamp, and frames that
  * had to be skipped are counted in the data.
+ *
+ * Timing (timing.js, docs/timing.md): before the first frame the refresh is
+ * measured (Pointlight.timing.REFRESH_INTERVALS animation-frame intervals:
+ * median and spread, in the data); frames follow the refresh schedule of
+ * `refresh_policy`, refresh numbers come from the elapsed time (a dropped
+ * refresh costs no phase), and `frame_log: true` records every refresh.
  */
 var jsPsychPointlight = (function (jspsych, P) {
   "use strict";
@@ -34,6 +40,16 @@ var jsPsychPointlight = (function (jspsych, P) {
       canvas_size: { type: jspsych.ParameterType.INT, array: true, default: [] },
       /** HTML shown under the canvas. */
       prompt: { type: jspsych.ParameterType.HTML_STRING, default: null },
+      /** When the display's rate does not divide the measured refresh: "hold" (every frame the same whole number of refreshes; the tempo changes) or "time" (the frame due at each refresh; uneven holds). */
+      refresh_policy: { type: jspsych.ParameterType.STRING, default: "hold" },
+      /** The refresh rate the screen should have; a measurement more than 2% away is recorded in timing_warnings. */
+      expected_refresh_hz: { type: jspsych.ParameterType.FLOAT, default: null },
+      /** Record every refresh in the data (frame_log: refresh, t_ms, frame, status). */
+      frame_log: { type: jspsych.ParameterType.BOOL, default: false },
+      /** A corner ("top-left", ... or "tl", ...) for the photodiode patch: white on even frames, black on odd; null: none. */
+      photodiode: { type: jspsych.ParameterType.STRING, default: null },
+      /** The patch's side in CSS px. */
+      photodiode_size: { type: jspsych.ParameterType.INT, default: 40 },
     },
     data: {
       /** The key pressed, or null. */
@@ -51,6 +67,26 @@ var jsPsychPointlight = (function (jspsych, P) {
       stimulus: { type: jspsych.ParameterType.STRING },
       stimulus_sha256: { type: jspsych.ParameterType.STRING },
       frame_rate_hz: { type: jspsych.ParameterType.FLOAT },
+      /** The refresh measured before the trial: median interval, its interquartile range, the rate, the intervals used. */
+      refresh_interval_ms: { type: jspsych.ParameterType.FLOAT },
+      refresh_interval_iqr_ms: { type: jspsych.ParameterType.FLOAT },
+      refresh_hz: { type: jspsych.ParameterType.FLOAT },
+      refresh_intervals: { type: jspsych.ParameterType.INT },
+      refresh_policy: { type: jspsych.ParameterType.STRING },
+      /** Whether the display's rate divides the refresh rate (else the policy decides, and timing_warnings says how). */
+      refresh_divides: { type: jspsych.ParameterType.BOOL },
+      timing_warnings: { type: jspsych.ParameterType.STRING, array: true },
+      /** During the trial: the intervals between animation frames (mean, SD, longest), refreshes elapsed and missed,
+       * the share of refreshes that showed the frame the schedule meant, the longest run that did not. */
+      refresh_interval_mean_ms: { type: jspsych.ParameterType.FLOAT },
+      refresh_interval_sd_ms: { type: jspsych.ParameterType.FLOAT },
+      refresh_interval_max_ms: { type: jspsych.ParameterType.FLOAT },
+      refreshes: { type: jspsych.ParameterType.INT },
+      refreshes_missed: { type: jspsych.ParameterType.INT },
+      intended_share: { type: jspsych.ParameterType.FLOAT },
+      longest_stale_run: { type: jspsych.ParameterType.INT },
+      /** With frame_log: one entry per refresh. */
+      frame_log: { type: jspsych.ParameterType.COMPLEX, array: true },
     },
   };
 
@@ -88,7 +124,9 @@ var jsPsychPointlight = (function (jspsych, P) {
 
       const xy = new Float64Array(2 * model.dotCount);
       const shown = new Uint8Array(model.dotCount);
-      const clock = new P.Clock(rate);
+      const T = P.timing;
+      let clock = null, sched = null, refresh = null;
+      const warnings = [];
       const sha = P.irSha256(trial.stimulus);
       let onsetMs = null, raf = null, listener = null, done = false;
       let response = { key: null, rt: null };
@@ -99,8 +137,8 @@ var jsPsychPointlight = (function (jspsych, P) {
         if (raf !== null) cancelAnimationFrame(raf);
         if (listener !== null) this.jsPsych.pluginAPI.cancelKeyboardResponse(listener);
         display_element.innerHTML = "";
-        const stats = clock.stats();
-        this.jsPsych.finishTrial({
+        const stats = clock ? clock.stats() : new T.RefreshClock(T.schedule(rate, rate), 1000 / rate).stats();
+        const data = {
           response: response.key,
           rt: response.rt,
           frames_shown: stats.frames_shown,
@@ -110,7 +148,21 @@ var jsPsychPointlight = (function (jspsych, P) {
           stimulus: model.name,
           stimulus_sha256: sha,
           frame_rate_hz: rate,
+        };
+        Object.assign(data, refresh, {
+          refresh_policy: trial.refresh_policy,
+          refresh_divides: sched ? sched.divides : null,
+          timing_warnings: warnings,
+          refresh_interval_mean_ms: stats.refresh_interval_mean_ms,
+          refresh_interval_sd_ms: stats.refresh_interval_sd_ms,
+          refresh_interval_max_ms: stats.refresh_interval_max_ms,
+          refreshes: stats.refreshes,
+          refreshes_missed: stats.refreshes_missed,
+          intended_share: stats.intended_share,
+          longest_stale_run: stats.longest_stale_run,
         });
+        if (trial.frame_log) data.frame_log = clock ? clock.log : [];
+        this.jsPsych.finishTrial(data);
       };
 
       const listen = () => {
@@ -128,10 +180,16 @@ var jsPsychPointlight = (function (jspsych, P) {
         });
       };
 
+      const box = trial.photodiode ? T.photodiodeBox(trial.photodiode, trial.photodiode_size, size[0], size[1]) : null;
+      if (box && T.dotsReachBox(model, map, box, Math.min(total, model.frameCount), style.radiusPx + 1)) {
+        warnings.push("dots reach the photodiode patch (" + trial.photodiode + "): the sensor would see them too");
+      }
+
       const onFrame = (ms) => {
         raf = null;
         if (done) return;
-        if (onsetMs !== null && trial.trial_ends_after_stimulus && P.dueFrame(ms - onsetMs, rate) >= total) {
+        const r = onsetMs === null ? 0 : Math.round((ms - onsetMs) / refresh.refresh_interval_ms);
+        if (onsetMs !== null && trial.trial_ends_after_stimulus && sched.frameAt(r) >= total) {
           clock.skipTo(total - 1); // frames a late browser never showed still count, as dropped
           end(); // the last frame has had its time
           return;
@@ -140,6 +198,7 @@ var jsPsychPointlight = (function (jspsych, P) {
         if (tick.isNew) {
           P.evaluateFrame(model, P.wrapFrame(tick.count, model.frameCount, true), xy, shown);
           P.draw(ctx, model, map, xy, shown, style);
+          if (box) T.drawPhotodiode(ctx, box, tick.count);
           canvas.dataset.framesShown = String(clock.shown); // for whoever watches the trial (tests)
         }
         if (onsetMs === null) {
@@ -149,7 +208,19 @@ var jsPsychPointlight = (function (jspsych, P) {
         }
         raf = requestAnimationFrame(onFrame);
       };
-      raf = requestAnimationFrame(onFrame);
+      // The refresh is measured first, on the blank canvas; then the trial starts.
+      T.measureRefresh((summary) => {
+        if (done) return;
+        refresh = summary;
+        sched = T.schedule(rate, summary.refresh_hz, trial.refresh_policy);
+        if (sched.warning) warnings.push(sched.warning);
+        const expected = trial.expected_refresh_hz;
+        if (expected && Math.abs(summary.refresh_hz - expected) > T.REFRESH_TOLERANCE * expected) {
+          warnings.push("measured refresh " + summary.refresh_hz.toFixed(2) + " Hz, expected " + expected + " Hz");
+        }
+        clock = new T.RefreshClock(sched, summary.refresh_interval_ms, trial.frame_log);
+        raf = requestAnimationFrame(onFrame);
+      });
     }
 
     /* jsPsych's simulation (jsPsych.simulate): "data-only" makes up a
@@ -194,6 +265,12 @@ var jsPsychPointlight = (function (jspsych, P) {
       if (data.frames_dropped === undefined) data.frames_dropped = 0;
       if (data.frame_interval_mean_ms === undefined) data.frame_interval_mean_ms = data.frames_shown > 1 ? 1000 / rate : null;
       if (data.frame_interval_max_ms === undefined) data.frame_interval_max_ms = data.frame_interval_mean_ms;
+      // A simulated screen refreshes at the display's rate, exactly.
+      const simulated = { refresh_interval_ms: 1000 / rate, refresh_interval_iqr_ms: 0, refresh_hz: rate, refresh_intervals: 0,
+        refresh_policy: trial.refresh_policy, refresh_divides: true, timing_warnings: [],
+        refresh_interval_mean_ms: 1000 / rate, refresh_interval_sd_ms: 0, refresh_interval_max_ms: 1000 / rate,
+        refreshes: data.frames_shown, refreshes_missed: 0, intended_share: 1, longest_stale_run: 0 };
+      for (const k in simulated) if (data[k] === undefined) data[k] = simulated[k];
       this.jsPsych.pluginAPI.ensureSimulationDataConsistency(trial, data);
       return data;
     }

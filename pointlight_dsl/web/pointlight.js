@@ -7,7 +7,7 @@
  *     center + drift * t + sum(amp * sin(2 pi (freq * t + phase_cycles)))
  * with the argument reduced to [0, 1) cycles before the sine, as numpy's
  * evaluation does, so that both agree to rounding at any t.  A dot is shown
- * on the frames of its half-open windows [first, end) (IR v2, design 7.3).
+ * on the frames of its half-open windows [first, end) (IR v2, docs/format.md §7.3).
  *
  * A classic script: it defines the global `Pointlight` (and module.exports
  * under Node, where the scheduling is tested without a browser).
