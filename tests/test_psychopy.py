@@ -314,6 +314,23 @@ def short_display(frames: int = 6, frame_rate_hz: float = 30.0) -> ir.Display:
     )
 
 
+class FlipClock:
+    """A clock that play reads once after each flip: one refresh period a flip,
+    plus the refreshes a simulated stall adds.  It makes the schedule's
+    catching up exact on a screen without vsync (Xvfb) on a busy machine."""
+
+    def __init__(self, refresh_hz: float):
+        self.period, self.t, self.extra = 1.0 / refresh_hz, -1.0 / refresh_hz, 0
+
+    def stall(self, refreshes: int) -> None:
+        self.extra += refreshes
+
+    def __call__(self) -> float:
+        self.t += self.period * (1 + self.extra)
+        self.extra = 0
+        return self.t
+
+
 def test_play_holds_each_frame_and_returns_the_key(win):
     from pyglet.window import key
 
@@ -327,7 +344,7 @@ def test_play_holds_each_frame_and_returns_the_key(win):
             win.winHandle.dispatch_event("on_key_press", key.SPACE, 0)
 
     win.movieFrames.clear()
-    result = play(win, display, refresh_hz=60, capture=True, on_flip=on_flip, dot_size_px=DOT_PX)
+    result = play(win, display, refresh_hz=60, capture=True, on_flip=on_flip, dot_size_px=DOT_PX, clock=FlipClock(60))
     assert result.completed and result.schedule.divides
     assert result.refreshes == 12 and list(result.frames) == [0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 5, 5]
     assert len(win.movieFrames) == 12
@@ -351,7 +368,7 @@ def test_a_stop_key_ends_the_display(win):
             win.winHandle.dispatch_event("on_key_press", key.ESCAPE, 0)
             win.winHandle.dispatch_event("on_key_press", key.A, 0)
 
-    result = play(win, short_display(), refresh_hz=60, keys=["space"], on_flip=on_flip)
+    result = play(win, short_display(), refresh_hz=60, keys=["space"], on_flip=on_flip, clock=FlipClock(60))
     assert result.stopped_by == "escape" and not result.completed
     assert result.refreshes == 4
     assert [k.name for k in result.keys] == ["escape"]  # "a" is not in keys
@@ -371,14 +388,14 @@ def test_a_stall_is_counted_as_dropped_refreshes(win):
 def test_rates_that_do_not_divide_warn_and_follow_the_policy(win):
     display = short_display(frames=6, frame_rate_hz=60)
     with pytest.warns(FrameRateWarning, match=r"does not divide the refresh rate \(75 Hz\).*held 1 refresh"):
-        held = play(win, display, refresh_hz=75)
+        held = play(win, display, refresh_hz=75, clock=FlipClock(75))
     assert list(held.frames) == [0, 1, 2, 3, 4, 5]
     with pytest.warns(FrameRateWarning, match="policy='hold' keeps"):
-        timed = play(win, display, refresh_hz=75, policy="time")
+        timed = play(win, display, refresh_hz=75, policy="time", clock=FlipClock(75))
     assert list(timed.frames) == [0, 0, 1, 2, 3, 4, 4, 5]  # refresh r shows frame floor(r * 60 / 75)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        assert play(win, display, refresh_hz=59.94).refreshes == 6  # within 1%: frame-exact
+        assert play(win, display, refresh_hz=59.94, clock=FlipClock(59.94)).refreshes == 6  # within 1%: frame-exact
 
 
 # --------------------------------------------------------------------------

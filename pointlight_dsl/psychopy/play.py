@@ -15,9 +15,12 @@ When it is not, play warns (`FrameRateWarning`) and follows a policy:
   display's rate is above the refresh rate, some are never shown.
 
 A late flip (an interval over 1.5 refresh periods) means the screen showed
-a stale frame; `PlayResult.dropped` counts the refreshes missed.  The
-schedule does not skip frames to catch up: everything after a drop is
-shown as late as the drop.
+a stale frame; `PlayResult.dropped` counts the refreshes missed.  A drop
+costs no phase: each flip's refresh number comes from its time since the
+first flip (round(elapsed x refresh_hz)), and the next flip draws the frame
+the schedule gives the refresh after it, so the frames a stall covered are
+skipped and what follows is shown when it was due (docs/timing.md).
+`PlayResult.frame_log()` is the per-refresh record, in the web player's terms.
 """
 
 from __future__ import annotations
@@ -25,12 +28,14 @@ from __future__ import annotations
 import math
 import warnings
 import weakref
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Callable, Sequence
 
 import numpy as np
 
 from ..ir import Display
+from . import frame_log as flog
 from .stim import DotStim
 
 #: How far (relative) refresh / frame rate may be from a whole number and still count as one.
@@ -130,6 +135,10 @@ class PlayResult:
     late_flips: int  # flips that came more than LATE_PERIODS refresh periods after the one before
     keys: tuple[Key, ...]
     stopped_by: str | None  # the stop key that ended the display early
+    # The refresh each flip landed on (from its time; equal to the flip's
+    # number when none was late).
+    flip_refreshes: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    photodiode: str | None = None
 
     @property
     def refreshes(self) -> int:
@@ -138,6 +147,18 @@ class PlayResult:
     @property
     def completed(self) -> bool:
         return self.stopped_by is None
+
+    def frame_log(self) -> list[dict]:
+        """One row per flip: refresh, t_ms, frame, status ("new", "repeat", "skip")."""
+        return flog.rows(self.flip_refreshes, self.flip_times_s, self.frames)
+
+    def timing_summary(self) -> dict:
+        """The log's summary: frame-interval SD, share of refreshes with the intended frame, ... (docs/timing.md)."""
+        return flog.summary(self.flip_refreshes, self.flip_times_s, self.frames, self.schedule.frame_of_refresh)
+
+    def write_frame_log(self, path) -> Path:
+        """Write `frame_log` as CSV (refresh,t_ms,frame,status) to ``path``."""
+        return flog.write_csv(self.frame_log(), path)
 
 
 _measured: "weakref.WeakKeyDictionary[Any, float]" = weakref.WeakKeyDictionary()
@@ -173,6 +194,9 @@ def play(
     stop_keys: Sequence[str] = ("escape",),
     capture: bool = False,
     on_flip: Callable[[int, int, float], None] | None = None,
+    clock: Callable[[], float] | None = None,
+    photodiode: str | None = None,
+    photodiode_size_px: int | None = None,
     **stim_options: Any,
 ) -> PlayResult:
     """Show ``display`` in ``win`` from its first frame to its last; return a `PlayResult`.
@@ -186,6 +210,13 @@ def play(
     keeps every refresh's picture in ``win.movieFrames`` (read from the back
     buffer before the flip).  ``on_flip(refresh, frame, time_s)`` runs after
     each flip, before keys are read (for triggers, or a test's key).
+    ``clock()`` gives the time in seconds, read once after each flip
+    (default PsychoPy's ``core.getTime``); keys then keep PsychoPy's own
+    timestamps.  Another clock (a simulation, a test) has no key times of its
+    own: a key is stamped with the flip after which it was read.
+    ``photodiode`` ("top-left", ... or "tl", ...) draws the photodiode patch
+    in that corner of the window, white on even frames and black on odd,
+    ``photodiode_size_px`` wide (default 40; docs/timing.md).
 
     The last frame stays on screen until the caller's next flip.
     """
@@ -205,37 +236,74 @@ def play(
     key_list = None if keys is None else list(dict.fromkeys([*keys, *stop_keys]))
 
     plan = sched.frame_of_refresh
-    flips = np.zeros(len(plan))
+    patch = _patch(win, stim, photodiode, photodiode_size_px)
+    now_s = core.getTime if clock is None else clock
+    flips, drawn, landed = [], [], []
     pressed: list[Key] = []
     stopped_by = None
     t0 = None
-    done = 0
+    r = 0  # the refresh the next flip is meant for
     event.clearEvents("keyboard")
-    for r, f in enumerate(plan):
-        f = int(f)
+    while r < len(plan):
+        f = int(plan[r])
         stim.draw(f)
+        if patch is not None:
+            patch.fillColor = "white" if f % 2 == 0 else "black"
+            patch.draw()
         if capture:
             win.getMovieFrame(buffer="back")
         win.flip()
-        now = core.getTime()
+        now = now_s()
         t0 = now if t0 is None else t0
-        flips[r] = now - t0
-        done = r + 1
+        t = now - t0
+        # The refresh this flip landed on: never before the one it was meant
+        # for (a screen without vsync returns early), later when it was late.
+        r = max(r, int(round(t * refresh_hz)))
+        flips.append(t)
+        drawn.append(f)
+        landed.append(r)
         if on_flip is not None:
-            on_flip(r, f, flips[r])
-        for name, t in event.getKeys(keyList=key_list, timeStamped=True):
-            t_s = t - t0
+            on_flip(len(flips) - 1, f, t)
+        for name, t_key in event.getKeys(keyList=key_list, timeStamped=True):
+            t_s = t_key - t0 if clock is None else t
             # The frame on screen at the key's time: that of the last flip before it.
-            shown = int(np.searchsorted(flips[:done], t_s, side="right")) - 1
-            pressed.append(Key(name, t_s, int(plan[max(shown, 0)])))
+            shown = int(np.searchsorted(flips, t_s, side="right")) - 1
+            pressed.append(Key(name, t_s, drawn[max(shown, 0)]))
             if name in stop and stopped_by is None:
                 stopped_by = name
         if stopped_by is not None:
             break
+        r += 1
 
-    flips = flips[:done]
+    flips_s = np.array(flips, dtype=np.float64)
     period = 1.0 / refresh_hz
-    intervals = np.diff(flips)
+    intervals = np.diff(flips_s)
     late = intervals > LATE_PERIODS * period
     dropped = int(np.maximum(np.rint(intervals[late] / period) - 1, 0).sum())
-    return PlayResult(plan[:done].copy(), flips, refresh_hz, sched, dropped, int(late.sum()), tuple(pressed), stopped_by)
+    return PlayResult(
+        np.array(drawn, dtype=np.int64), flips_s, refresh_hz, sched, dropped, int(late.sum()), tuple(pressed), stopped_by,
+        np.array(landed, dtype=np.int64), photodiode if patch is not None else None,
+    )
+
+
+def _patch(win: Any, stim: DotStim, corner: str | None, size_px: int | None):
+    """The photodiode patch as a PsychoPy Rect in the window's corner (warning
+    if the display's dots reach it), or None."""
+    if corner is None:
+        return None
+    from psychopy import visual
+
+    from ..backends import photodiode
+
+    w, h = (int(v) for v in win.size)
+    patch = photodiode.parse(corner, size_px, w, h)
+    left, top, right, bottom = patch.box
+    # Dots in the patch's pixels (top-left origin, y down), every frame.
+    px = np.concatenate([stim.pixels(i) for i in range(stim.frame_count)]) if stim.frame_count else np.zeros((0, 2))
+    px = np.column_stack([px[:, 0] + w / 2, h / 2 - px[:, 1]])
+    if patch.reached_by(px, stim.dot_radius_px + 1):
+        warnings.warn(patch.warning(), stacklevel=3)
+    return visual.Rect(
+        win, width=right - left, height=bottom - top, units="pix",
+        pos=((left + right) / 2 - w / 2, h / 2 - (top + bottom) / 2), fillColor="white", lineColor=None, lineWidth=0, autoLog=False,
+    )

@@ -59,6 +59,7 @@ class DotStim:
             raise ValueError(f"dot_size_px must be positive, got {dot_size_px!r}")
         self.win = win
         self.display = display
+        self.dot_radius_px = dot_size_px / 2
         self.placement: Placement = place(
             win, display, units, scale_px=scale_px, apparatus=apparatus, distance_cm=distance_cm, field_width_cm=field_width_cm
         )
