@@ -67,8 +67,9 @@ var jsPsychPointlight = (function (jspsych, P) {
       stimulus: { type: jspsych.ParameterType.STRING },
       stimulus_sha256: { type: jspsych.ParameterType.STRING },
       frame_rate_hz: { type: jspsych.ParameterType.FLOAT },
-      /** The refresh measured before the trial: median interval, its interquartile range, the rate, the intervals used. */
+      /** The refresh measured before the trial: the interval (slope of time over refresh number), the median interval and the intervals' interquartile range, the rate, the intervals used. */
       refresh_interval_ms: { type: jspsych.ParameterType.FLOAT },
+      refresh_interval_median_ms: { type: jspsych.ParameterType.FLOAT },
       refresh_interval_iqr_ms: { type: jspsych.ParameterType.FLOAT },
       refresh_hz: { type: jspsych.ParameterType.FLOAT },
       refresh_intervals: { type: jspsych.ParameterType.INT },
@@ -266,7 +267,7 @@ var jsPsychPointlight = (function (jspsych, P) {
       if (data.frame_interval_mean_ms === undefined) data.frame_interval_mean_ms = data.frames_shown > 1 ? 1000 / rate : null;
       if (data.frame_interval_max_ms === undefined) data.frame_interval_max_ms = data.frame_interval_mean_ms;
       // A simulated screen refreshes at the display's rate, exactly.
-      const simulated = { refresh_interval_ms: 1000 / rate, refresh_interval_iqr_ms: 0, refresh_hz: rate, refresh_intervals: 0,
+      const simulated = { refresh_interval_ms: 1000 / rate, refresh_interval_median_ms: 1000 / rate, refresh_interval_iqr_ms: 0, refresh_hz: rate, refresh_intervals: 0,
         refresh_policy: trial.refresh_policy, refresh_divides: true, timing_warnings: [],
         refresh_interval_mean_ms: 1000 / rate, refresh_interval_sd_ms: 0, refresh_interval_max_ms: 1000 / rate,
         refreshes: data.frames_shown, refreshes_missed: 0, intended_share: 1, longest_stale_run: 0 };

@@ -32,16 +32,33 @@
     return sorted[lo] + (sorted[hi] - sorted[lo]) * (pos - lo);
   }
 
-  /* Summary of animation-frame timestamps: the median interval and its spread. */
+  /* Summary of animation-frame timestamps.  The median interval numbers the
+   * stamps' refreshes (a dropped refresh gets its own number); the interval
+   * is then the least-squares slope of time over refresh number, far more
+   * precise than any one interval, since the player counts refreshes from
+   * the elapsed time with it.  The spread is the intervals' interquartile range. */
   function refreshFromStamps(stamps) {
     const intervals = [];
     for (let i = 1; i < stamps.length; i++) intervals.push(stamps[i] - stamps[i - 1]);
     const sorted = intervals.slice().sort(function (a, b) { return a - b; });
     const median = quantile(sorted, 0.5);
+    let slope = median;
+    if (median > 0 && stamps.length > 2) {
+      let n = 0, sr = 0, st = 0, srr = 0, srt = 0, r = 0;
+      for (let i = 0; i < stamps.length; i++) {
+        // Numbered step by step: an error in the median does not add up.
+        if (i > 0) r += Math.max(1, Math.round((stamps[i] - stamps[i - 1]) / median));
+        const t = stamps[i] - stamps[0];
+        n += 1; sr += r; st += t; srr += r * r; srt += r * t;
+      }
+      const den = n * srr - sr * sr;
+      if (den > 0) slope = (n * srt - sr * st) / den;
+    }
     return {
-      refresh_interval_ms: median,
+      refresh_interval_ms: slope,
+      refresh_interval_median_ms: median,
       refresh_interval_iqr_ms: sorted.length ? quantile(sorted, 0.75) - quantile(sorted, 0.25) : null,
-      refresh_hz: median ? 1000 / median : null,
+      refresh_hz: slope ? 1000 / slope : null,
       refresh_intervals: intervals.length,
     };
   }

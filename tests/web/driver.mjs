@@ -7,6 +7,7 @@
 //   {"waitFor": "js expression", "timeoutMs": N}   poll until truthy
 //   {"press": "Space"}                 a real key press (CDP input events)
 //   {"screenshot": PATH, "selector": CSS}          PNG of an element
+//   {"init": "js source"}              run before every page's own scripts (a fake clock)
 //
 // The network is off (the context is offline) and every http(s) request is
 // aborted and reported in "requests", so a page that needs the network fails.
@@ -40,7 +41,9 @@ try {
   page.on("console", (m) => { if (m.type() === "error") out.errors.push(m.text()); });
   for (const step of job.steps) {
     out.step = step;
-    if (step.goto) {
+    if (step.init) {
+      await context.addInitScript(step.init);
+    } else if (step.goto) {
       // A new document even when only the fragment differs.
       await page.goto("about:blank");
       await page.goto(step.goto);
