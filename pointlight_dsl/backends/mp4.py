@@ -418,30 +418,26 @@ def frames_per_block(settings: EncoderSettings) -> int:
     return max(1, BLOCK_BYTES // bytes_per_frame)
 
 
-def blocks(display, p: Plan, warn=None) -> Iterator[np.ndarray]:
-    """The display's frames in blocks, ready for the encoder (``warn``: called
-    once with a message if dots reach the photodiode patch)."""
+def blocks(display, p: Plan) -> Iterator[np.ndarray]:
+    """The display's frames in blocks, ready for the encoder."""
     total = frame_total(display, p.fidelity)
     # Only the visible samples are evaluated and drawn (docs/format.md §7.3).
     chunks = (
         (start, min(start + CHUNK_FRAMES, total), frames, xy)
         for start, frames, _, xy in iter_visible(display, CHUNK_FRAMES, p.fidelity)
     )
-    if p.photodiode is not None:
-        chunks = _watch_patch(chunks, PixelMapping(p.width_px, p.height_px, display.field), p, warn)
     # One buffer: each block is written out before the next is drawn.
     out = renderer_for(display, p).sample_blocks(chunks, frames_per_block(p.settings), ring=1)
     return out if p.photodiode is None else _with_patch(out, p.photodiode, p.dot)
 
 
-def _watch_patch(chunks, mapping: PixelMapping, p: Plan, warn):
-    warned = False
-    for chunk in chunks:
-        if not warned and p.photodiode.reached_by(mapping.to_pixels(chunk[3]), p.radius_px + 1):
-            warned = True
-            if warn is not None:
-                warn(p.photodiode.warning())
-        yield chunk
+def patch_reached(display, p: Plan) -> bool:
+    """Whether any dot comes within its radius of the photodiode patch."""
+    mapping = PixelMapping(p.width_px, p.height_px, display.field)
+    return any(
+        p.photodiode.reached_by(mapping.to_pixels(xy), p.radius_px + 1)
+        for _, _, _, xy in iter_visible(display, CHUNK_FRAMES, p.fidelity)
+    )
 
 
 def _with_patch(blocks_: Iterator[np.ndarray], patch, dot: tuple[int, ...]) -> Iterator[np.ndarray]:
@@ -462,8 +458,10 @@ def render(job) -> None:
     total = frame_total(display, p.fidelity)
     if total == 0:
         raise SpecError(Diagnostic("the display has no frames: nothing to encode"))
+    if p.photodiode is not None and patch_reached(display, p):
+        job.warn(p.photodiode.warning())
     tmp = job.outputs.temp_path()
     with job.progress(total, "mp4") as bar, Encoder(p.settings, tmp, shown_as=str(job.outputs.primary)) as enc:
-        for block in blocks(display, p, job.warn):
+        for block in blocks(display, p):
             enc.write(block)
             bar.update(len(block))

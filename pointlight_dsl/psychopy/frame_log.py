@@ -77,3 +77,14 @@ def write_csv(log: list[dict], path: str | Path) -> Path:
     with Outputs(Path(path)) as outputs, outputs.open() as f:
         f.write(("\n".join(lines) + "\n").encode("ascii"))
     return Path(path)
+
+
+def summary_of_rows(log: list[dict], plan) -> dict:
+    """`summary` of a log as rows (``PlayResult.frame_log()``, a jsPsych
+    trial's ``frame_log``, or the CSV read back), against the schedule's plan
+    (``schedule(...).frame_of_refresh``; for a looping browser trial, the
+    running frame count at each refresh)."""
+    refreshes = np.array([int(r["refresh"]) for r in log], dtype=np.int64)
+    times_s = np.array([float(r["t_ms"]) / 1000.0 for r in log])
+    frames = np.array([int(r["frame"]) for r in log], dtype=np.int64)
+    return summary(refreshes, times_s, frames, np.asarray(plan))
