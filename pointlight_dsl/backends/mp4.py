@@ -36,6 +36,7 @@ from ..raster import MAX_RADIUS_PX, DiscRenderer, PixelMapping
 from .options import add_colours, add_dot_shape, add_dot_size, add_luminances, dot_size
 from ..signals import held_back
 from .shapes import Looks, ShapeRenderer, looks, uses_appearance
+from . import photodiode
 
 DEFAULT_SIZE = "640x480"
 DEFAULT_RADIUS_PX = 3.0
@@ -86,6 +87,8 @@ def add_arguments(group: argparse._ArgumentGroup) -> None:
     group.add_argument("--preset", default=DEFAULT_PRESET, help=f"encoder preset (default {DEFAULT_PRESET})")
     group.add_argument("--crf", type=float, default=DEFAULT_CRF, help=f"constant rate factor, lower is better (default {DEFAULT_CRF}; ignored with --lossless)")
     group.add_argument("--threads", type=int, default=ENCODER_THREADS, metavar="N", help=f"encoder threads (default {ENCODER_THREADS}, so the bytes do not depend on the machine; 0: as many as the machine suits, faster on big machines)")
+    group.add_argument("--photodiode", default=None, metavar="CORNER", help="draw the photodiode patch in this corner (top-left, top-right, bottom-left, bottom-right; or tl, tr, bl, br): white on even frames, black on odd (docs/timing.md)")
+    group.add_argument("--photodiode-size", type=int, default=None, metavar="PX", help="the photodiode patch's side in pixels (default 40)")
     group.add_argument("--pix-fmt", default=None, metavar="FMT", help="pixel format stored in the file (default yuv420p; lossless: gray or rgb24)")
 
 
@@ -341,6 +344,7 @@ class Plan:
     fidelity: str
     # [appearance] or its options: drawn by shapes.ShapeRenderer (None: raster.DiscRenderer, as always).
     looks: Looks | None = None
+    photodiode: "photodiode.Patch | None" = None
 
 
 def _apparatus(job):
@@ -447,7 +451,11 @@ def plan(job) -> Plan:
         metadata=tuple(metadata),
     )
     channels = 1 if grey else 3
-    return Plan(width, height, radius, dot[:channels], bg[:channels], settings, o.fidelity, styles)
+    try:
+        patch = photodiode.parse(getattr(o, "photodiode", None), getattr(o, "photodiode_size", None), width, height)
+    except ValueError as e:
+        raise SpecError(Diagnostic(f"--photodiode: {e}")) from None
+    return Plan(width, height, radius, dot[:channels], bg[:channels], settings, o.fidelity, styles, patch)
 
 
 def renderer_for(display, p: Plan) -> DiscRenderer | ShapeRenderer:
@@ -472,7 +480,28 @@ def blocks(display, p: Plan) -> Iterator[np.ndarray]:
         for start, frames, dots, xy in iter_visible(display, CHUNK_FRAMES, p.fidelity)
     )
     # One buffer: each block is written out before the next is drawn.
-    return renderer_for(display, p).sample_blocks(chunks, frames_per_block(p.settings), ring=1)
+    out = renderer_for(display, p).sample_blocks(chunks, frames_per_block(p.settings), ring=1)
+    return out if p.photodiode is None else _with_patch(out, p.photodiode, p.dot)
+
+
+def patch_reached(display, p: Plan) -> bool:
+    """Whether any dot comes within its radius of the photodiode patch."""
+    mapping = PixelMapping(p.width_px, p.height_px, display.field)
+    return any(
+        p.photodiode.reached_by(mapping.to_pixels(xy), p.radius_px + 1)
+        for _, _, _, xy in iter_visible(display, CHUNK_FRAMES, p.fidelity)
+    )
+
+
+def _with_patch(blocks_: Iterator[np.ndarray], patch, dot: tuple[int, ...]) -> Iterator[np.ndarray]:
+    """Each frame with the patch at its level: white on even frames, black on odd."""
+    left, top, right, bottom = patch.box
+    count = 0
+    for block in blocks_:
+        for i in range(len(block)):
+            block[i, top:bottom, left:right] = patch.level(count + i)
+        count += len(block)
+        yield block
 
 
 def render(job) -> None:
@@ -482,6 +511,8 @@ def render(job) -> None:
     total = frame_total(display, p.fidelity)
     if total == 0:
         raise SpecError(Diagnostic("the display has no frames: nothing to encode"))
+    if p.photodiode is not None and patch_reached(display, p):
+        job.warn(p.photodiode.warning())
     tmp = job.outputs.temp_path()
     with job.progress(total, "mp4") as bar, Encoder(p.settings, tmp, shown_as=str(job.outputs.primary)) as enc:
         for block in blocks(display, p):

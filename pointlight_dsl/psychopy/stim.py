@@ -93,6 +93,7 @@ class DotStim:
             field = tuple(display.field)
             apparatus_for_deg = _apparatus_object(apparatus, distance_cm, field_width_cm) if length.unit == "deg" else None
             diameter_px = 2 * length.pixels(self.placement.scale_px, apparatus_for_deg, field, "dot_size")
+        self.dot_radius_px = diameter_px / 2
         size = self.placement.pixels_to_units(np.array([diameter_px, diameter_px]), win)
         mask = "circle"
         self.background_rgb255 = None
