@@ -17,6 +17,7 @@ jsPsych plugin's ``stimulus_sha256``).  See docs/web.md.
 from __future__ import annotations
 
 import argparse
+import math
 from .escape.html import attribute as escape
 
 from .. import web
