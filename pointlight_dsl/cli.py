@@ -65,7 +65,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         # The gate: every file the command reads is an input no output may
         # replace, and every output it leaves unfinished is discarded.
         with gate():
-            return _dispatch(argv)
+            try:
+                return _dispatch(argv)
+            finally:
+                # Caps a command's options lifted (--max-output-bytes, ...) are that
+                # command's: a second main() in the same process starts from the defaults.
+                limits = sys.modules.get(f"{__package__}.spec.limits")
+                if limits is not None:
+                    limits.OVERRIDES.clear()
     except SystemExit as e:  # argparse: --help (0) or a bad option (2)
         return e.code if isinstance(e.code, int) else 2
     except KeyboardInterrupt as e:

@@ -170,7 +170,9 @@ def test_nothing_is_written_when_one_condition_is_bad(tmp_path, pldc):
     out = tmp_path / "out"
     r = pldc("design", write_design(tmp_path, text), "--out", out)
     assert r.code == 2 and not out.exists()
-    assert r.err.startswith(f"{tmp_path / 'd.toml'}:/factor/0/levels/2: error: condition 'c-l-30-60' (and 3 other conditions): makes the base invalid: ")
+    # One line (cut to 300 characters in its middle when the path is long): who, where, what.
+    assert r.err.startswith(f"{tmp_path / 'd.toml'}:/factor/0/levels/2: error: condition 'c-l-30-60' (and 3 other conditions")
+    assert r.err.count("\n") == 1 and "must be > 0, got 0" in r.err
 
 
 LIBRARY_DESIGNS = sorted(p for p in (ROOT / "library" / "designs").glob("*.toml") if design.is_design_file(p))

@@ -21,12 +21,14 @@ NUMPY_IO = {"save", "savez", "load", "fromfile", "tofile", "loadtxt", "savetxt",
 
 # (module, call): why it is not an input or output of a command.
 ALLOWED = {
-    ("backends/mp4.py", "tempfile.TemporaryFile"): "ffmpeg's standard error, an unnamed private file",
+    ("backends/ffmpeg.py", "tempfile.TemporaryFile"): "ffmpeg's standard error, an unnamed private file",
     ("backends/pascal.py", ".read_text"): "the package's own terakscr.pas, through importlib.resources",
     ("spec/schema.py", ".read_text"): "the package's own JSON Schema",
     ("web/__init__.py", ".read_text"): "the package's own JavaScript, through importlib.resources",
     ("build/plan.py", ".read_bytes"): "the package's own source, hashed as the compiler's fingerprint",
     ("build/executors.py", "tempfile.mkdtemp"): "a worker's private scratch folder",
+    ("gallery/collect.py", "tempfile.TemporaryDirectory"): "the gallery's private folder for each display's rendered figure and page",
+    ("gallery/collect.py", ".read_bytes"): "a figure or page the gallery just rendered into that private folder",
     ("build/executors.py", ".read_bytes"): "the files a worker just wrote into its own scratch folder",
     ("build/executors.py", "shutil.rmtree"): "that scratch folder removed",
     ("build/verify.py", "tempfile.TemporaryDirectory"): "verify's private scratch folder for rebuilt outputs",

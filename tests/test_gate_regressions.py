@@ -128,7 +128,7 @@ def test_methods_markdown_renders_no_tag_from_a_title_or_labels(tmp_path):
         code, err = run("methods", path, "-o", out)
         assert code == 0, err
         found = html_of(out.read_text())
-        assert {t for t, _ in found.found} <= {"h2", "h3", "p", "code", "table", "thead", "tbody", "tr", "th", "td", "ul", "li"}, found.found
+        assert {t for t, _ in found.found} <= {"h2", "h3", "p", "code", "table", "thead", "tbody", "tr", "th", "td", "ul", "li", "h4", "em"}  # h4, em: the checklist's own marks, found.found
         assert all(not attrs or tag in ("th", "td") for tag, attrs in found.found)
         assert "onerror" in out.read_text()  # the text is there, as text
 

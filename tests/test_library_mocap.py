@@ -27,7 +27,7 @@ FOLDER = LIBRARY / "mocap"
 FIT_ARGS = ["--marker-set", "walker13", "--frames", "auto", "--harmonics", "8", "--tolerance", "1", "--in-place", "-q"]
 CMU = (
     "The data used in this project was obtained from mocap.cs.cmu.edu. The database was created with funding from NSF EIA-0196217. "
-    "CMU Graphics Lab Motion Capture Database, subject {subject}, trial {trial} ({what})."
+    "CMU Graphics Lab Motion Capture Database (2003), subject {subject}, trial {trial} ({what})."
 )
 WALKS = {
     "cmu-35_01": dict(subject=35, trial="01", what="walk", gait="a steady walk of under three strides"),

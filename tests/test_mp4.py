@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from pointlight_dsl import backends, ir
-from pointlight_dsl.backends import Job, mp4
+from pointlight_dsl.backends import Job, ffmpeg, mp4
 from pointlight_dsl.diagnostics import SpecError
 from pointlight_dsl.evaluate import positions
 from pointlight_dsl.output import Outputs
@@ -254,7 +254,7 @@ def test_interrupt_while_ffmpeg_starts_leaves_nothing(tmp_path, monkeypatch, whe
     elif where == "popen":
         monkeypatch.setattr(mp4.subprocess, "Popen", interrupt)
     else:
-        monkeypatch.setattr(mp4, "_grow_pipe", interrupt)
+        monkeypatch.setattr(ffmpeg, "_grow_pipe", interrupt)
     out = tmp_path / "stim.mp4"
     with pytest.raises(KeyboardInterrupt):
         encode(display(cycles=1, samples=10), out)

@@ -1,0 +1,218 @@
+"""ffmpeg, the mp4 backend's encoder: its command line, found without running it,
+and a pipe that takes raw frames with Ctrl-C and SIGTERM handled (split from mp4.py).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+import tempfile
+from dataclasses import dataclass, field
+from fractions import Fraction
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+from ..diagnostics import Diagnostic, SpecError
+from ..signals import held_back
+
+# x264's output depends on its thread count: fixed, the same spec gives the same bytes everywhere.
+ENCODER_THREADS = 4
+
+
+@dataclass(frozen=True)
+class EncoderSettings:
+    """Everything ffmpeg is told: the same for `render` and the benchmarks' floor."""
+
+    width_px: int  # of the frames sent (already even where the format needs it)
+    height_px: int
+    frame_rate: Fraction
+    pix_fmt_in: str  # "gray" or "rgb24"
+    pix_fmt_out: str
+    codec: str
+    preset: str | None
+    crf: float | None  # None: lossless (-qp 0)
+    container: str
+    metadata: tuple[tuple[str, str], ...] = field(default=())
+    # x264's output depends on its thread count, which it would take from the
+    # machine: fixed, the same spec gives the same bytes everywhere.
+    threads: int = ENCODER_THREADS
+
+    def command(self, path: Path | str) -> list[str]:
+        """The ffmpeg command line that encodes raw frames from stdin to ``path``."""
+        cmd = [ffmpeg_exe(), "-hide_banner", "-nostats", "-v", "error", "-y"]
+        cmd += ["-f", "rawvideo", "-pix_fmt", self.pix_fmt_in, "-s", f"{self.width_px}x{self.height_px}"]
+        cmd += ["-r", str(self.frame_rate), "-i", "-", "-an", "-c:v", self.codec]
+        if self.preset:
+            cmd += ["-preset", self.preset]
+        cmd += ["-qp", "0"] if self.crf is None else ["-crf", f"{self.crf:g}"]
+        cmd += ["-pix_fmt", self.pix_fmt_out, "-threads", str(self.threads)]
+        if self.pix_fmt_in == "rgb24" and self.pix_fmt_out.startswith("yuv"):
+            # Convert with the BT.709 matrix and say so: untagged video would be
+            # shown with 601 or 709 depending on the player and the size.
+            cmd += ["-vf", "scale=out_color_matrix=bt709:out_range=tv"]
+            cmd += ["-colorspace", "bt709", "-color_primaries", "bt709", "-color_trc", "bt709", "-color_range", "tv"]
+        for key, value in self.metadata:
+            cmd += ["-metadata", f"{key}={value}"]
+        # No library versions in the file: the same frames give the same bytes.
+        cmd += ["-fflags", "+bitexact", "-flags:v", "+bitexact"]
+        if self.container in ("mp4", "mov"):
+            cmd += ["-movflags", "+faststart"]  # index first: playback starts before download ends
+        cmd += ["-f", self.container, str(path)]
+        return cmd
+
+
+@lru_cache(maxsize=1)
+def ffmpeg_exe() -> str:
+    """The ffmpeg that imageio-ffmpeg bundles, found without running it.
+
+    ``imageio_ffmpeg.get_ffmpeg_exe`` proves the binary by running
+    ``ffmpeg -version`` once a process: a whole extra ffmpeg start for every
+    video pldc makes.  Where the bundled binary is (or IMAGEIO_FFMPEG_EXE
+    names one) it is used as it is: a broken one fails when the encoder
+    starts, with ffmpeg's own message.  Only otherwise is imageio-ffmpeg
+    asked to search (conda's, the system's), with its test.
+    """
+    exe = os.environ.get("IMAGEIO_FFMPEG_EXE")
+    if exe:
+        return exe
+    # The package's binaries folder holds the one ffmpeg of its platform's
+    # wheel; it is found without importing imageio_ffmpeg (which imports
+    # logging, subprocess helpers and importlib.resources: milliseconds).
+    import importlib.util
+
+    try:
+        spec = importlib.util.find_spec("imageio_ffmpeg")
+        folders = list(spec.submodule_search_locations or ()) if spec is not None else []
+        found = [os.path.join(f, "binaries", n) for f in folders for n in sorted(os.listdir(os.path.join(f, "binaries"))) if n.startswith("ffmpeg-")]
+        if len(found) == 1 and os.path.isfile(found[0]) and os.access(found[0], os.X_OK):
+            return found[0]
+    except (ImportError, ValueError, OSError):
+        pass  # another imageio-ffmpeg layout: its own search
+    from imageio_ffmpeg import get_ffmpeg_exe
+
+    return get_ffmpeg_exe()
+
+
+class EncoderError(SpecError):
+    """ffmpeg refused the settings or failed while encoding."""
+
+
+class Encoder:
+    """A running ffmpeg fed raw frames through a pipe.
+
+    ``with Encoder(settings, path) as enc: enc.write(block)``.  Leaving the
+    block normally waits for ffmpeg and raises `EncoderError` (with ffmpeg's
+    own message) if it failed; leaving it by an exception or Ctrl-C kills
+    ffmpeg first, so the caller can remove the unfinished file.
+
+    Writes are synchronous: ffmpeg is another process with its own input
+    thread, so it encodes from the pipe's megabyte of frames while the next
+    block is drawn.  (A writer thread here was measured no faster: drawing a
+    block takes well under a millisecond, and handing blocks between threads
+    through the GIL cost more than it saved.)
+    """
+
+    def __init__(self, settings: EncoderSettings, path: Path | str, shown_as: str | None = None):
+        self.settings = settings
+        self._path = path
+        # In messages, the temporary file goes by the name the user gave.
+        self._names = (str(path), shown_as or str(path))
+        # Set before anything can fail: a signal may stop _start at any line.
+        self._proc = None
+        self._log = None
+
+    def _start(self) -> None:
+        self._log = tempfile.TemporaryFile()
+        # Ctrl-C or SIGTERM while ffmpeg starts would leave it running
+        # unseen (Popen does not stop a child it has started), and ffmpeg
+        # would write the file again after we removed it.  Held back until
+        # ffmpeg is ours to stop, they arrive just after.  (ffmpeg inherits
+        # the mask; it needs neither signal: we stop it with SIGKILL.)
+        with held_back():
+            self._proc = subprocess.Popen(
+                self.settings.command(self._path),
+                stdin=subprocess.PIPE,
+                stdout=subprocess.DEVNULL,
+                stderr=self._log,
+                # Its own session: Ctrl-C reaches only us, and we stop ffmpeg
+                # ourselves instead of letting it finish a partial file.
+                start_new_session=True,
+            )
+            self._fd = self._proc.stdin.fileno()
+            _grow_pipe(self._fd)
+
+    def write(self, block: np.ndarray) -> None:
+        """Send a C-contiguous block of frames."""
+        view = memoryview(block).cast("B")
+        try:
+            while view:
+                view = view[os.write(self._fd, view) :]
+        except BrokenPipeError:  # ffmpeg has stopped: say why
+            self._raise_failure()
+
+    def close(self) -> None:
+        """Finish the stream, wait for ffmpeg and check that it succeeded."""
+        try:
+            self._proc.stdin.close()
+        except BrokenPipeError:
+            pass
+        if self._proc.wait() != 0:
+            self._raise_failure()
+
+    def kill(self) -> None:
+        """Stop ffmpeg now and release everything (the output is unfinished)."""
+        if self._proc is not None:
+            if self._proc.poll() is None:
+                self._proc.kill()
+            self._proc.wait()
+            try:
+                self._proc.stdin.close()
+            except OSError:
+                pass
+        if self._log is not None:
+            self._log.close()
+
+    def _raise_failure(self) -> None:
+        if self._proc.poll() is None:
+            self._proc.kill()
+        status = self._proc.wait()
+        self._log.seek(0)
+        text = self._log.read().decode("utf-8", "replace").replace(*self._names)
+        # "[vost#0:0/libx264 @ 0x55d1...] Unknown pixel format": the address is noise.
+        text = re.sub(r"\[[^\]\n]*@ 0x[0-9a-f]+\] ?", "", text)
+        lines = [l.strip().rstrip(".") for l in text.splitlines() if l.strip()]
+        why = "; ".join(lines[-6:]) if lines else f"exit status {status}"
+        raise EncoderError(
+            Diagnostic(
+                f"ffmpeg could not encode the video ({self.settings.codec}, preset {self.settings.preset}, "
+                f"pixel format {self.settings.pix_fmt_out}): {why}"
+            )
+        )
+
+    def __enter__(self) -> "Encoder":
+        try:
+            self._start()
+        except BaseException:
+            self.kill()  # __exit__ does not run when __enter__ raises
+            raise
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        try:
+            if exc_type is None:
+                self.close()
+        finally:
+            self.kill()
+
+
+def _grow_pipe(fd: int) -> None:
+    """Ask for a 1 MiB pipe (Linux) so ffmpeg reads a frame in one go."""
+    try:
+        import fcntl
+
+        fcntl.fcntl(fd, 1031, 1 << 20)  # F_SETPIPE_SZ
+    except (ImportError, OSError):
+        pass
