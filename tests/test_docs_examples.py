@@ -112,7 +112,7 @@ def run_console(block, scratch: Path) -> tuple[list[str], list[str]]:
     problems: list[str] = []
     for command in block.commands:
         status, printed = dx.run_shell(command.text, scratch)
-        shows_error = any("error:" in line for line in command.expected)
+        shows_error = any(re.search(r"\berror( \[[^]]*\])?:", line) for line in command.expected)  # "error [mp4]:" names the backend
         if shows_error and status == 0:
             problems.append(f"{block.where}: `{command.text}` shows an error but exits 0")
         elif not shows_error and status != 0:

@@ -32,6 +32,9 @@ REGEN = bool(os.environ.get("PLDC_REGEN_GOLDEN"))
 
 
 @pytest.fixture(scope="module")
+# The library's displays (specs that are not designs or a design's base): its 45 cards.
+DISPLAYS = 45
+
 def site(tmp_path_factory):
     webdriver.require_driver()
     out = tmp_path_factory.mktemp("site") / "site"
@@ -78,7 +81,7 @@ def test_every_cards_player_shows_frames_0_and_the_middle_where_the_csv_puts_the
         if page != index:
             all_cards += cards(page)
     specs = condition_specs(tmp_path)
-    assert len(all_cards) == 36 + sum(1 for _ in specs), "a card per display and per condition"
+    assert len(all_cards) == DISPLAYS + sum(1 for _ in specs), "a card per display and per condition"
     steps, cases = [], []
     for rel, player, frames in all_cards:
         for k in (0, frames // 2):
@@ -140,10 +143,10 @@ def test_the_design_pages_list_every_condition_and_nothing_leaves_the_site(site)
     loaded = out["loaded"]
     assert all(u.startswith(site.as_uri() + "/") for u in loaded)
     # The index and its players and figures, the design pages and theirs: all asked for, all from the site.
-    assert sum(1 for u in loaded if u.endswith(".html")) >= 36 + 2
+    assert sum(1 for u in loaded if u.endswith(".html")) >= DISPLAYS + 2
     assert sum(1 for u in loaded if u.split("#")[0].endswith(".svg")) >= 30
     results = iter(out["results"])
-    assert next(results) >= 36  # the index's players
+    assert next(results) >= DISPLAYS  # the index's players
     for page, d in pages.items():
         listed = json.loads(next(results))
         assert [name for name, _ in listed] == [c.name for c in d.conditions]
