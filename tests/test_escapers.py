@@ -213,7 +213,7 @@ def test_csv_cells_read_back_and_run_no_formula(row):
         if isinstance(value, str):
             assert cell in (value, "'" + value)
         else:
-            assert cell == str(value)
+            assert cell in (str(value), "'" + str(value))  # -inf: a number whose text is a formula
 
 
 def test_csv_numbers_as_text_stay_numbers():

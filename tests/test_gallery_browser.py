@@ -31,10 +31,11 @@ LIBRARY = REPO / "library"
 REGEN = bool(os.environ.get("PLDC_REGEN_GOLDEN"))
 
 
-@pytest.fixture(scope="module")
 # The library's displays (specs that are not designs or a design's base): its 45 cards.
 DISPLAYS = 45
 
+
+@pytest.fixture(scope="module")
 def site(tmp_path_factory):
     webdriver.require_driver()
     out = tmp_path_factory.mktemp("site") / "site"

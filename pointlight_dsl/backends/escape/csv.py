@@ -26,8 +26,10 @@ FORMULA_STARTS = ("=", "+", "-", "@", "\t", "\r", "\uff1d", "\uff0b", "\uff0d", 
 
 def cell(value: Any) -> Any:
     """``value`` for a CSV cell: a text cell that starts like a formula gets a leading quote."""
-    if isinstance(value, str) and value.startswith(FORMULA_STARTS) and not _NUMBER.fullmatch(value):
-        return "'" + value
+    # A number's own text counts too: float("-inf") writes "-inf", a formula to a spreadsheet.
+    text = value if isinstance(value, str) else None if value is None or isinstance(value, bool) else str(value)
+    if text is not None and text.startswith(FORMULA_STARTS) and not _NUMBER.fullmatch(text):
+        return "'" + text
     return value
 
 
