@@ -215,9 +215,13 @@ def _compile(path: str, args: argparse.Namespace, show_warnings: bool = True):
 CONFIG_NAME = "pldc-build.toml"
 
 # The backend an output file's suffix asks for, when --backend is left out.
-SUFFIX_BACKENDS = {".csv": "csv", ".svg": "svg", ".mp4": "mp4", ".html": "html", ".bas": "basic", ".pas": "pascal", ".tfs": "terak", ".fb": "terak"}
+SUFFIX_BACKENDS = {
+    ".csv": "csv", ".svg": "svg", ".html": "html", ".bas": "basic", ".pas": "pascal", ".tfs": "terak", ".fb": "terak",
+    # the mp4 backend's containers (backends/mp4.py CONTAINERS)
+    ".mp4": "mp4", ".m4v": "mp4", ".mov": "mp4", ".mkv": "mp4",
+}  # fmt: skip
 # Suffixes no backend writes, which a reader would open as something else.
-FOREIGN_SUFFIXES = (".png", ".jpg", ".jpeg", ".gif", ".webp", ".bmp", ".tif", ".tiff", ".pdf", ".webm", ".mov", ".avi", ".mkv")
+FOREIGN_SUFFIXES = (".png", ".jpg", ".jpeg", ".gif", ".webp", ".bmp", ".tif", ".tiff", ".pdf", ".webm", ".avi")
 
 
 def backend_for_output(backend: str | None, output: str | None, file: str) -> str:

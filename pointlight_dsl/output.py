@@ -39,10 +39,8 @@ from __future__ import annotations
 import errno
 import io
 import os
-import shutil
 import stat
 import sys
-import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 from typing import BinaryIO, Iterator
@@ -131,7 +129,7 @@ class Outputs:
             # Made and recorded in one step: a signal between the two would leave
             # a temporary that discard() does not know of.
             with held_back():
-                fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp" + target.suffix, dir=folder)
+                fd, tmp = _make_temporary(folder, f".{target.name}.", ".tmp" + target.suffix)
                 self._pending.append((Path(tmp), target))
                 self._targets.add(os.path.abspath(target))
         except OSError as e:
@@ -287,12 +285,30 @@ def _quoted(name: str) -> str:
     return name if name.isprintable() else repr(name)[1:-1]
 
 
+def _make_temporary(folder: Path | None, prefix: str, suffix: str) -> tuple[int, str]:
+    """A new file of our own (mode 0600, never an existing name or a link), as tempfile.mkstemp makes it.
+
+    Here rather than tempfile: tempfile imports shutil and random, a few
+    milliseconds of every command's start.
+    """
+    folder = os.fspath(folder) if folder is not None else os.environ.get("TMPDIR") or "/tmp"
+    flags = os.O_RDWR | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_CLOEXEC", 0)
+    for _ in range(100):
+        name = os.path.join(folder, f"{prefix}{os.urandom(6).hex()}{suffix}")
+        try:
+            return os.open(name, flags, 0o600), name
+        except FileExistsError:
+            continue
+    raise FileExistsError(errno.EEXIST, "no unused temporary name", folder)
+
+
 def _copy_into(tmp: Path, target: Path) -> None:
     """Write a finished temporary into a FIFO or device, which is opened, never replaced."""
     fd = os.open(target, os.O_WRONLY | getattr(os, "O_CLOEXEC", 0))  # no O_CREAT, no O_TRUNC: it exists
     try:
         with open(tmp, "rb") as src, os.fdopen(fd, "wb", closefd=False) as dst:
-            shutil.copyfileobj(src, dst, 1 << 20)
+            while chunk := src.read(1 << 20):
+                dst.write(chunk)
     finally:
         os.close(fd)
 

@@ -250,7 +250,7 @@ def test_interrupt_while_ffmpeg_starts_leaves_nothing(tmp_path, monkeypatch, whe
         raise KeyboardInterrupt
 
     if where == "log":
-        monkeypatch.setattr(mp4.tempfile, "TemporaryFile", interrupt)
+        monkeypatch.setattr(ffmpeg, "_log_file", interrupt)
     elif where == "popen":
         monkeypatch.setattr(mp4.subprocess, "Popen", interrupt)
     else:

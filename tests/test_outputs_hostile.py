@@ -252,18 +252,18 @@ def test_a_signal_as_a_temporary_is_made_leaves_it_known_to_discard(tmp_path, mo
     # after the temporary file exists must find it recorded, so that discard()
     # removes it: the signal is held back until then.
     import signal
-    import tempfile
 
+    from pointlight_dsl import output
     from pointlight_dsl.output import Outputs
 
-    real_mkstemp = tempfile.mkstemp
+    real_make = output._make_temporary
 
-    def mkstemp_then_ctrl_c(*args, **kwargs):
-        made = real_mkstemp(*args, **kwargs)
+    def make_then_ctrl_c(*args, **kwargs):
+        made = real_make(*args, **kwargs)
         signal.raise_signal(signal.SIGINT)  # Python's default handler: KeyboardInterrupt
         return made
 
-    monkeypatch.setattr(tempfile, "mkstemp", mkstemp_then_ctrl_c)
+    monkeypatch.setattr(output, "_make_temporary", make_then_ctrl_c)
     outputs = Outputs(tmp_path / "out.csv")
     # Python's own handler, whatever the test runner inherited (a background job ignores SIGINT).
     previous = signal.signal(signal.SIGINT, signal.default_int_handler)

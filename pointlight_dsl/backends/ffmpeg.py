@@ -7,7 +7,6 @@ from __future__ import annotations
 import os
 import re
 import subprocess
-import tempfile
 from dataclasses import dataclass, field
 from fractions import Fraction
 from functools import lru_cache
@@ -125,7 +124,7 @@ class Encoder:
         self._log = None
 
     def _start(self) -> None:
-        self._log = tempfile.TemporaryFile()
+        self._log = _log_file()
         # Ctrl-C or SIGTERM while ffmpeg starts would leave it running
         # unseen (Popen does not stop a child it has started), and ffmpeg
         # would write the file again after we removed it.  Held back until
@@ -206,6 +205,16 @@ class Encoder:
                 self.close()
         finally:
             self.kill()
+
+
+def _log_file():
+    """An anonymous file for ffmpeg's messages: in memory where Linux offers it."""
+    try:
+        return os.fdopen(os.memfd_create("pldc-ffmpeg-log", getattr(os, "MFD_CLOEXEC", 1)), "w+b")
+    except (AttributeError, OSError):  # not Linux: tempfile (which imports shutil and random)
+        import tempfile
+
+        return tempfile.TemporaryFile()
 
 
 def _grow_pipe(fd: int) -> None:

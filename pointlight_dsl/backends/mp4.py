@@ -20,7 +20,6 @@ import argparse
 import math
 import re
 import subprocess  # noqa: F401 (mp4.subprocess: the encoder's, in ffmpeg.py)
-import tempfile  # noqa: F401
 from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
