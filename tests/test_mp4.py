@@ -286,6 +286,18 @@ def test_unknown_container_suffix_is_refused(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.parametrize("suffix, container", [(".mkv", "Input #0, matroska"), (".mov", "major_brand     : qt")])
+def test_the_command_line_takes_every_container_suffix(tmp_path, suffix, container):
+    # -o names the container; without --backend the suffix picks mp4.
+    from pointlight_dsl.cli import main
+
+    spec = tmp_path / "s.toml"
+    spec.write_text(SPEC)
+    out = tmp_path / f"s{suffix}"
+    assert main(["compile", str(spec), "-o", str(out), "--quiet"]) == 0
+    assert container in probe(out)
+
+
 SPEC = """\
 pointlight = 1
 
