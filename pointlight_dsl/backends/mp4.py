@@ -33,6 +33,7 @@ from ..raster import MAX_RADIUS_PX, DiscRenderer, PixelMapping
 from .options import add_colours, add_dot_shape, add_dot_size, add_luminances, dot_size
 from .shapes import Looks, ShapeRenderer, looks, uses_appearance
 from . import photodiode
+from ..spec import appearance
 from .ffmpeg import ENCODER_THREADS, Encoder, EncoderError, EncoderSettings, _grow_pipe, ffmpeg_exe  # noqa: F401 (mp4's names)
 
 DEFAULT_SIZE = "640x480"
@@ -50,19 +51,6 @@ DEFAULT_PRESET = "ultrafast"
 DEFAULT_CRF = 18
 X264_PRESETS = ("ultrafast", "superfast", "veryfast", "faster", "fast", "medium", "slow", "slower", "veryslow", "placebo")
 CONTAINERS = {".mp4": "mp4", ".m4v": "mp4", ".mov": "mov", ".mkv": "matroska"}
-COLOURS = {
-    "black": (0, 0, 0),
-    "white": (255, 255, 255),
-    "gray": (128, 128, 128),
-    "grey": (128, 128, 128),
-    "red": (255, 0, 0),
-    "green": (0, 128, 0),
-    "lime": (0, 255, 0),
-    "blue": (0, 0, 255),
-    "yellow": (255, 255, 0),
-    "cyan": (0, 255, 255),
-    "magenta": (255, 0, 255),
-}
 # Bytes per block handed to ffmpeg: big enough that the per-write cost
 # vanishes, small enough to stay in cache.
 BLOCK_BYTES = 1 << 21
@@ -104,20 +92,14 @@ def parse_size(text: str) -> tuple[int, int]:
 
 
 def parse_colour(text: str, option: str) -> tuple[int, int, int]:
-    """A colour name or #rgb / #rrggbb as (r, g, b)."""
-    t = str(text).strip().lower()
-    if t in COLOURS:
-        return COLOURS[t]
-    m = re.fullmatch(r"#?([0-9a-f]{3}|[0-9a-f]{6})", t)
-    if m:
-        h = m.group(1)
-        if len(h) == 3:
-            h = "".join(c * 2 for c in h)
-        return tuple(int(h[i : i + 2], 16) for i in (0, 2, 4))
+    """A colour name or #rgb / #rrggbb as (r, g, b), as the spec's [appearance] reads it."""
+    rgb = appearance.parse_colour(text)
+    if rgb is not None:
+        return rgb
     raise SpecError(
         Diagnostic(
-            f"{option} '{text}' is not a colour: use #rrggbb or one of {', '.join(COLOURS)}",
-            hint=did_you_mean(t, COLOURS),
+            f"{option} '{text}' is not a colour: use #rrggbb or one of {', '.join(appearance.COLOURS)}",
+            hint=did_you_mean(str(text).strip().lower(), appearance.COLOURS),
         )
     )
 
