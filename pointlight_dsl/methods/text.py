@@ -245,10 +245,11 @@ def _motion_sentences(display, doc: dict[str, Any], used: list[Use]) -> list[str
             own = [n for n in names if n in markers] if markers else names
             added = len(names) - len(own)  # dots a manipulation added or made (masks, lifetimes)
             shown = ", ".join(own[:13]) + (f" and {len(own) - 13} more" if len(own) > 13 else "")
-            extra = f"; {added} more dots came from its manipulations" if added else ""
-            out.append(
-                f"Figure `{fig.get('name', '?')}` was the model `{u.text}`" + (f" ({short_cite(cite)})" if cite else "") + f", {len(own)} markers ({shown}), {seen}{extra}."
-            )
+            if own:
+                what = f"{len(own)} markers ({shown}), {seen}" + (f"; {added} more dots came from its manipulations" if added else "")
+            else:  # a lifetime manipulation shows dots on the limbs instead of the markers
+                what = f"{seen}; all {added} of its dots came from its manipulations, none of them a marker"
+            out.append(f"Figure `{fig.get('name', '?')}` was the model `{u.text}`" + (f" ({short_cite(cite)})" if cite else "") + f", {what}.")
     motions = [u for u in used if u.kind == "macro" and u.where.startswith("dot ")]
     by_dot: dict[str, list[str]] = {}
     for u in motions:
