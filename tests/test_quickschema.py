@@ -19,7 +19,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from pointlight_dsl.spec.quickschema import checker
+from pointlight_dsl.spec.quickschema import checker, unsupported
 from pointlight_dsl.spec.schema import load_schema
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -58,13 +58,21 @@ def test_agrees_with_jsonschema(name, doc):
 
 
 def test_every_definition_compiles():
+    # Definitions compile when a document first reaches them: compiled all at
+    # once here, none may need jsonschema for want of a keyword.
     for name in SCHEMA["$defs"]:
         assert checker(SCHEMA, f"#/$defs/{name}") is not None, name
+    assert unsupported(SCHEMA) == []
 
 
 def test_an_unknown_keyword_is_never_accepted():
     assert checker({"type": "object", "unevaluatedProperties": False}) is None
     assert checker({"$ref": "#/$defs/nowhere"}) is None
+    # ... nor one in a definition, found when a document reaches it.
+    nested = {"$defs": {"a": {"unevaluatedProperties": False}}, "properties": {"x": {"$ref": "#/$defs/a"}}}
+    assert unsupported(nested) == ["a"]
+    assert checker(nested)({"y": 1}) is True
+    assert checker(nested)({"x": {}}) is False
 
 
 # Mutations of valid documents: a value anywhere replaced by another.

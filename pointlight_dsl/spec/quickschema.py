@@ -66,10 +66,17 @@ class _Compiler:
         if name not in self.refs:
             if name not in self.root.get("$defs", {}):
                 raise Unsupported(target)
-            # Through a cell: a definition may refer to itself.
+            # Compiled when first reached: a spec of plain dots never reaches
+            # the figures', models' or designs' definitions.  (Through a cell,
+            # which also lets a definition refer to itself.)
             cell: list[Check] = []
-            self.refs[name] = lambda v: cell[0](v)
-            cell.append(self.compile(self.root["$defs"][name]))
+
+            def check(v: Any) -> bool:
+                if not cell:
+                    cell.append(self.compile(self.root["$defs"][name]))
+                return cell[0](v)
+
+            self.refs[name] = check
         return self.refs[name]
 
     def compile(self, schema: Any) -> Check:
@@ -137,8 +144,16 @@ class _Compiler:
     @staticmethod
     def _strings(schema: dict, add) -> None:
         if "pattern" in schema:
-            search = re.compile(schema["pattern"]).search
-            add(lambda v: not isinstance(v, str) or search(v) is not None)
+            pattern: list = []  # compiled when first used
+
+            def matches(v: Any) -> bool:
+                if not isinstance(v, str):
+                    return True
+                if not pattern:
+                    pattern.append(re.compile(schema["pattern"]).search)
+                return pattern[0](v) is not None
+
+            add(matches)
         if "maxLength" in schema:
             add(lambda v, m=schema["maxLength"]: not isinstance(v, str) or len(v) <= m)
         if "minLength" in schema:
@@ -194,8 +209,9 @@ _KEYWORDS = frozenset(
 
 def checker(root: dict, ref: str | None = None) -> Check | None:
     """The predicate of ``root`` (or of its ``#/$defs/...`` ``ref``), or None
-    if the schema uses something this module does not evaluate.  Compiling
-    takes a few milliseconds: the caller keeps the predicate."""
+    if the schema's top uses something this module does not evaluate (a
+    definition that does is found when a document reaches it, and that
+    document goes to jsonschema).  The caller keeps the predicate."""
     try:
         compiler = _Compiler(root)
         check = compiler.ref(ref) if ref else compiler.compile(root)
@@ -205,7 +221,23 @@ def checker(root: dict, ref: str | None = None) -> Check | None:
     def accepts(doc: Any) -> bool:
         try:
             return bool(check(doc))
-        except RecursionError:
+        # A definition or pattern compiled as it is reached may use what this
+        # module does not evaluate: then, as at compile time, "ask jsonschema".
+        except (RecursionError, Unsupported, KeyError, TypeError, re.error):
             return False
 
     return accepts
+
+
+def unsupported(root: dict) -> list[str]:
+    """The names of ``root``'s definitions this module cannot evaluate (all compiled now, not when reached)."""
+    bad = []
+    for name, schema in root.get("$defs", {}).items():
+        compiler = _Compiler(root)
+        try:
+            compiler.compile(schema)
+            for ref in list(compiler.refs.values()):
+                ref(None)  # compiles the definition it stands for
+        except (Unsupported, KeyError, TypeError, re.error):
+            bad.append(name)
+    return bad
