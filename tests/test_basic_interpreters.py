@@ -138,6 +138,10 @@ def test_bwbasic_prints_n_points_of_float64_with_pi_3_1416(tmp_path_factory, dis
 # comes from V and M alone, and the values are checked dot by dot, so a few
 # dots prove as much as thirteen.
 PCBASIC_MAX_DOTS = 3
+# Likewise the first 60 frames (the same program, fewer turns of its loop),
+# but for the appendix's own displays, which run whole: the fitted walkers of
+# library/mocap (120 Hz, two strides) took two thirds of this test's time.
+PCBASIC_MAX_FRAMES = 60
 
 
 def library_display(path: Path) -> ir.Display:
@@ -146,6 +150,8 @@ def library_display(path: Path) -> ir.Display:
         display = dataclasses.replace(display, dots=display.dots[:PCBASIC_MAX_DOTS])
     if not FULL:
         display = dataclasses.replace(display, cycles=min(display.cycles, 1.0))
+    if path.parent.name != "shum-1981" and display.samples_per_cycle * display.cycles > PCBASIC_MAX_FRAMES:
+        display = dataclasses.replace(display, cycles=PCBASIC_MAX_FRAMES / display.samples_per_cycle)
     return display
 
 
