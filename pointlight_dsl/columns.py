@@ -6,18 +6,25 @@ arrays; a limited-lifetime walker has 24,000 dots and a quarter of a million
 components, and walking that tree once, here, rather than once per check,
 is most of what compiling it costs.  Nothing here changes a number: the
 arrays hold the very floats of the IR.
+
+Dots made many at a time (a lifetime's lives, thousands of plain dots) are
+born here instead: a `Block` holds their numbers as arrays and its dots are
+`ColumnDot` views, ordinary `ir.Dot` objects to whoever reads them, whose
+centre, components, drift and windows are made from the arrays only when
+asked.  `columns` of a display made of such dots slices the blocks' arrays
+instead of walking the objects.
 """
 
 from __future__ import annotations
 
 import weakref
 from dataclasses import dataclass
-from itertools import chain
-from operator import attrgetter
+from itertools import chain, islice
+from operator import attrgetter, is_
 
 import numpy as np
 
-from .ir import Display
+from .ir import Component, Display, Dot
 
 _FREQ, _AMP, _PHASE = attrgetter("freq"), attrgetter("amp"), attrgetter("phase_cycles")
 
@@ -80,8 +87,7 @@ def _axis(comps: list[tuple]) -> Axis:
     )
 
 
-def _build(display: Display) -> Columns:
-    dots = display.dots
+def _from_dots(dots) -> Columns:
     n = len(dots)
     windowed = np.fromiter((d.visible is not None for d in dots), dtype=bool, count=n)
     windows = [(j, a, b) for j, d in enumerate(dots) if d.visible is not None for a, b in d.visible]
@@ -92,6 +98,56 @@ def _build(display: Display) -> Columns:
         (_axis([d.x for d in dots]), _axis([d.y for d in dots])),
         windowed,
         *win,
+    )
+
+
+def _build(display: Display) -> Columns:
+    dots = display.dots
+    # Runs of dots that are views of one block, in its order: [block, first, end]; other dots: [None, [dots]].
+    runs: list[list] = []
+    k = 0
+    while k < len(dots):
+        d = dots[k]
+        own = d.__dict__
+        k += 1
+        block = own.get("_block")
+        last = runs[-1] if runs else None
+        if block is None:
+            if last is not None and last[0] is None:
+                last[1].append(d)
+            else:
+                runs.append([None, [d]])
+        elif last is not None and last[0] is block and last[2] == own["_i"]:
+            last[2] += 1
+        elif own["_i"] == 0 and block.run_at(dots, k - 1):
+            runs.append([block, 0, len(block)])
+            k += len(block) - 1
+        else:
+            runs.append([block, own["_i"], own["_i"] + 1])
+    if len(runs) == 1 and runs[0][0] is not None and runs[0][1:] == [0, len(runs[0][0])]:
+        return runs[0][0].cols
+    return _joined([_from_dots(run[1]) if run[0] is None else run[0].rows(run[1], run[2]) for run in runs], len(dots))
+
+
+def _joined(parts: list[Columns], n: int) -> Columns:
+    """Columns of dots one part after another (each part's dots counted from 0)."""
+    if len(parts) == 1:
+        return parts[0]
+    base = np.cumsum([0] + [len(p.windowed) for p in parts])
+    axes = tuple(
+        Axis(*(np.concatenate([getattr(p.axes[k], key) for p in parts]) for key in ("freq", "amp", "phase_cycles")),
+             np.concatenate([p.axes[k].owner + b for p, b in zip(parts, base)]),
+             np.concatenate([p.axes[k].count for p in parts]))
+        for k in (0, 1)
+    )
+    return Columns(
+        np.concatenate([p.center for p in parts]).reshape(n, 2),
+        np.concatenate([p.drift_per_cycle for p in parts]).reshape(n, 2),
+        axes,
+        np.concatenate([p.windowed for p in parts]),
+        np.concatenate([p.win_dot + b for p, b in zip(parts, base)]),
+        np.concatenate([p.win_first for p in parts]),
+        np.concatenate([p.win_end for p in parts]),
     )
 
 
@@ -109,3 +165,143 @@ def columns(display: Display) -> Columns:
         found = _memo[key] = _build(display)
         weakref.finalize(display, _memo.pop, key, None)
     return found
+
+
+def shown(display: Display) -> int:
+    """Visible samples of a normalised display (windows merged and clipped): frames x dots in sight."""
+    c = columns(display)
+    return display.frame_count * int(np.count_nonzero(~c.windowed)) + int((c.win_end - c.win_first).sum())
+
+
+
+# --------------------------------------------------------------------------
+# Dots born as columns
+
+
+class Block:
+    """Dots held as arrays: their names and a `Columns` of their numbers.
+
+    ``canonical_frames``: the frame count of the display for which the
+    numbers are already what `ir.normalise` makes of them (components sorted,
+    amplitudes positive, phases in [0, 1), no -0.0, windows clipped and none
+    covering every frame), so that normalising passes the dots by; None: not known.
+    """
+
+    __slots__ = ("names", "cols", "canonical_frames", "_starts", "_lists", "_views", "__weakref__")
+
+    def __init__(self, names: list[str], cols: Columns, canonical_frames: int | None = None):
+        self.names, self.cols, self.canonical_frames = names, cols, canonical_frames
+        self._starts = tuple(np.concatenate([[0], np.cumsum(axis.count)]) for axis in cols.axes)
+        self._lists = self._views = None
+
+    def __len__(self) -> int:
+        return len(self.names)
+
+    def dots(self) -> tuple[ColumnDot, ...]:
+        """A view for each dot, in order (nothing is read from the arrays yet)."""
+        if self._views is None:
+            new, cls = object.__new__, ColumnDot
+            out = []
+            for i, name in enumerate(self.names):
+                d = new(cls)
+                own = d.__dict__
+                own["name"], own["_block"], own["_i"] = name, self, i
+                out.append(d)
+            self._views = tuple(out)
+        return self._views
+
+    def run_at(self, dots, k: int) -> int:
+        """How many of ``dots`` from place k are this block's views in its order
+        from its first (all of them, or 0): a whole block is passed at once."""
+        views = self._views
+        if views is None or k + len(views) > len(dots) or dots[k] is not views[0]:
+            return 0
+        return len(views) if all(map(is_, islice(dots, k, k + len(views)), views)) else 0
+
+    def rows(self, first: int, end: int) -> Columns:
+        """The columns of dots [first, end), counted from 0."""
+        c = self.cols
+        axes = []
+        for axis, starts in zip(c.axes, self._starts):
+            a, b = int(starts[first]), int(starts[end])
+            axes.append(Axis(axis.freq[a:b], axis.amp[a:b], axis.phase_cycles[a:b], axis.owner[a:b] - first, axis.count[first:end]))
+        lo, hi = np.searchsorted(c.win_dot, (first, end))
+        return Columns(
+            c.center[first:end], c.drift_per_cycle[first:end], tuple(axes), c.windowed[first:end],
+            c.win_dot[lo:hi] - first, c.win_first[lo:hi], c.win_end[lo:hi],
+        )
+
+    def lists(self) -> dict:
+        """The numbers as Python lists, made once, for the views that are read."""
+        if self._lists is None:
+            c = self.cols
+            windows: list = [None] * len(self.names)
+            for j, a, b in zip(c.win_dot.tolist(), c.win_first.tolist(), c.win_end.tolist()):
+                windows[j] = (windows[j] or ()) + ((a, b),)
+            for j in np.flatnonzero(c.windowed).tolist():
+                windows[j] = windows[j] or ()  # windowed, with no window left: never shown
+            self._lists = {
+                "center": list(map(tuple, c.center.tolist())),
+                "drift_per_cycle": list(map(tuple, c.drift_per_cycle.tolist())),
+                "visible": windows,
+                "axes": [(axis.freq.tolist(), axis.amp.tolist(), axis.phase_cycles.tolist(), starts.tolist()) for axis, starts in zip(c.axes, self._starts)],
+            }
+        return self._lists
+
+
+class _FromBlock:
+    """A field of a `ColumnDot`, read from its block when first asked and then
+    kept in the dot (a non-data descriptor: what the dot holds comes first)."""
+
+    def __set_name__(self, owner, name: str) -> None:
+        self.name = name
+
+    def __get__(self, dot, owner=None):
+        if dot is None:
+            return self
+        own = dot.__dict__
+        lists, i = own["_block"].lists(), own["_i"]
+        if self.name in ("x", "y"):
+            freq, amp, phase, starts = lists["axes"][self.name == "y"]
+            a, b = starts[i], starts[i + 1]
+            value = tuple(map(Component, freq[a:b], amp[a:b], phase[a:b]))
+        else:
+            value = lists[self.name][i]
+        own[self.name] = value
+        return value
+
+
+class ColumnDot(Dot):
+    """An `ir.Dot` whose numbers live in a `Block`: equal to, hashed, printed
+    and pickled as the `ir.Dot` of the same fields."""
+
+    center = _FromBlock()
+    x = _FromBlock()
+    y = _FromBlock()
+    drift_per_cycle = _FromBlock()
+    visible = _FromBlock()
+
+    def _fields(self) -> tuple:
+        return (self.name, self.center, self.x, self.y, self.drift_per_cycle, self.visible, self.appearance)
+
+    def __eq__(self, other):
+        if isinstance(other, Dot):
+            return self._fields() == (other.name, other.center, other.x, other.y, other.drift_per_cycle, other.visible, other.appearance)
+        return NotImplemented
+
+    __hash__ = Dot.__hash__
+
+    def __repr__(self) -> str:
+        return repr(Dot(*self._fields()))
+
+    def __reduce__(self):
+        return (Dot, self._fields())
+
+    def with_appearance(self, appearance) -> Dot:
+        """The same dot with its own appearance (still a view if this one is)."""
+        own = self.__dict__
+        if "_block" not in own:
+            return Dot(*self._fields()[:-1], appearance)
+        d = object.__new__(ColumnDot)
+        d.__dict__.update(name=self.name, _block=own["_block"], _i=own["_i"], appearance=appearance)
+        return d

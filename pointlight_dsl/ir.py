@@ -289,7 +289,18 @@ def normalise(display: Display) -> Display:
             found = axes[id(components)] = normalise_axis(components)
         return found
 
-    for dot in display.dots:
+    given = display.dots
+    k = 0
+    while k < len(given):
+        dot = given[k]
+        k += 1
+        block = dot.__dict__.get("_block")
+        if block is not None and block.canonical_frames == n:
+            # A view of columns made canonical for this display (columns.Block): a whole block at once.
+            run = block.run_at(given, k - 1) if dot.__dict__["_i"] == 0 else 0
+            dots.extend(given[k - 1 : k - 1 + run] if run else (dot,))
+            k += max(run - 1, 0)
+            continue
         (dx, x), (dy, y) = axis(dot.x), axis(dot.y)
         center = (float(dot.center[0] + dx), float(dot.center[1] + dy))
         drift = (float(dot.drift_per_cycle[0]) + 0.0, float(dot.drift_per_cycle[1]) + 0.0)  # -0.0 -> 0.0

@@ -59,3 +59,75 @@ def test_gathered_once_and_dropped_with_the_display():
     del display
     gc.collect()
     assert key not in cols._memo
+
+
+# --------------------------------------------------------------------------
+# Dots born as columns: views that are ordinary ir.Dots to whoever reads them
+
+import copy
+import pickle
+from dataclasses import replace
+
+from pointlight_dsl import ir
+from pointlight_dsl.compiler.document import compile_document
+
+
+def _as_dots(display):
+    return tuple(Dot(d.name, d.center, d.x, d.y, d.drift_per_cycle, d.visible, d.appearance) for d in display.dots)
+
+
+def _lifetime_doc(frames=2, cycles=2):
+    return {
+        "pointlight": 1,
+        "display": {"name": "l", "samples_per_cycle": 30, "cycles": cycles, "endpoint": False},
+        "figure": [{"name": "w", "model": "walker()", "manipulations": [f"lifetime(frames={frames}, dots=6, seed=3)"]}],
+    }
+
+
+def _plain_doc(n=80):
+    dots = [{"name": f"d{i}", "center": [50 + i, 100], "motion": f"circle({3 + i % 4})", "visible": [[i, i + 5]]} for i in range(n)]
+    dots.append({"name": "always", "motion": "circle(2)"})
+    return {"pointlight": 1, "display": {"name": "p", "samples_per_cycle": 30, "cycles": 4, "endpoint": False}, "dot": dots}
+
+
+def test_lifetime_and_plain_dots_are_views_of_columns():
+    for doc in (_lifetime_doc(), _plain_doc()):
+        display, _ = compile_document(doc)
+        assert all(type(d) is cols.ColumnDot for d in display.dots[-50:])
+        # The arrays the display's columns hold are its blocks' own (sliced, not gathered from objects).
+        block = display.dots[-1].__dict__["_block"]
+        assert cols.columns(display).center.base is block.cols.center or cols.columns(display) is block.cols
+
+
+def test_a_view_is_its_dot_in_every_way():
+    display, _ = compile_document(_lifetime_doc())
+    views = display.dots[13:40]
+    plain = _as_dots(replace(display, dots=views))
+    for v, d in zip(views, plain):
+        assert v == d and d == v and hash(v) == hash(d) and repr(v) == repr(d)
+        back = pickle.loads(pickle.dumps(v))
+        assert type(back) is Dot and back == d
+        assert copy.deepcopy(v) == d
+        assert replace(v, center=(1.0, 2.0)) == replace(d, center=(1.0, 2.0))
+    assert ir.to_json(display) == ir.to_json(replace(display, dots=_as_dots(display)))
+
+
+def test_columns_of_views_are_the_columns_of_their_dots():
+    for doc in (_lifetime_doc(), _lifetime_doc(frames=200, cycles=1), _plain_doc()):
+        display, _ = compile_document(doc)
+        a, b = cols.columns(display), cols.columns(replace(display, dots=_as_dots(display)))
+        for key in ("center", "drift_per_cycle", "windowed", "win_dot", "win_first", "win_end"):
+            assert np.array_equal(getattr(a, key), getattr(b, key)), key
+        for x, y in zip(a.axes, b.axes):
+            for key in ("freq", "amp", "phase_cycles", "owner", "count"):
+                assert np.array_equal(getattr(x, key), getattr(y, key)), key
+        # Normalising passes the views by, and gives what normalising their dots gives.
+        assert ir.normalise(display).dots == ir.normalise(replace(display, dots=_as_dots(display))).dots
+
+
+def test_a_view_with_an_appearance_stays_a_view():
+    doc = _lifetime_doc()
+    doc["figure"][0]["appearance"] = {"shape": "square"}
+    display, _ = compile_document(doc)
+    assert type(display.dots[-1]) is cols.ColumnDot and "_block" in display.dots[-1].__dict__
+    assert display.dots[-1].appearance.shape == "square"

@@ -17,6 +17,7 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
+from .. import ir
 from ..diagnostics import Diagnostic, SpecError
 from ..spec.limits import MEMORY_BYTES, OUTPUT_BYTES, human_bytes
 
@@ -32,6 +33,14 @@ class Estimate:
 def _samples(display) -> tuple[int, int]:
     """(frames, visible samples): a dot with windows counts only its frames in sight."""
     frames = int(display.frame_count)
+    if isinstance(display, ir.Display):  # from its columns: a display of 24,000 lives is not walked dot by dot
+        import numpy as np
+
+        from ..columns import columns
+
+        c = columns(display)
+        clipped = np.maximum(0, np.minimum(c.win_end, frames) - np.maximum(c.win_first, 0))
+        return frames, max(frames * int(np.count_nonzero(~c.windowed)) + int(clipped.sum()), 1)
     visible = 0
     for dot in display.dots:
         windows = getattr(dot, "visible", None)

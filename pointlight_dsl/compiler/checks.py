@@ -28,8 +28,15 @@ class Group:
 
 def check_display(display: ir.Display, file: str | None = None, groups: list[Group] | None = None) -> list[Diagnostic]:
     """Warnings about a compiled display, one per top-level dot or per figure (``groups``)."""
-    if groups is None:
-        groups = [Group(f"/dot/{i}", f"dot '{d.name}'", (i,)) for i, d in enumerate(display.dots)]
+    made = groups
+
+    def groups_of() -> list[Group]:
+        # One group a dot by default, made only when a check finds something (a spec of 6,000 dots mostly finds nothing).
+        nonlocal made
+        if made is None:
+            made = [Group(f"/dot/{i}", f"dot '{d.name}'", (i,)) for i, d in enumerate(display.dots)]
+        return made
+
     warnings = []
 
     def warn(g: Group, message: str, hint: str | None = None, kind: str | None = None) -> None:
@@ -45,7 +52,7 @@ def check_display(display: ir.Display, file: str | None = None, groups: list[Gro
     nyquist = display.samples_per_cycle / 2
     above = [axis.freq > nyquist for axis in cols.axes]
     aliasing = set(np.concatenate([axis.owner[fast] for axis, fast in zip(cols.axes, above)]).tolist())
-    for g in groups:
+    for g in groups_of() if aliasing else ():
         hits = [k for k in g.dots if k in aliasing]
         if hits:
             fast = sorted(set(np.concatenate([axis.freq[f & np.isin(axis.owner, hits)] for axis, f in zip(cols.axes, above)]).tolist()))
@@ -56,7 +63,7 @@ def check_display(display: ir.Display, file: str | None = None, groups: list[Gro
                 "raise samples_per_cycle",
                 "aliasing",
             )
-    _check_field(display, cols, groups, warn)
+    _check_field(display, cols, groups_of, warn)
     # A display loops seamlessly only if every component completes whole
     # periods in M cycles; else the loop jumps (or, where the positions happen
     # to meet, the motion kinks).  A drifting dot is not meant to loop, nor
@@ -80,7 +87,7 @@ def check_display(display: ir.Display, file: str | None = None, groups: list[Gro
         keys = sorted(partial)
         ends = positions_at(replace(display, dots=tuple(display.dots[k] for k in keys)), np.array([0.0, display.cycles]))
         jump = dict(zip(keys, np.hypot(*(ends[1] - ends[0]).T)))
-    for g in groups:
+    for g in groups_of() if partial else ():
         hits = [k for k in g.dots if k in partial]
         if hits:
             freqs = sorted(set().union(*(partial[k] for k in hits)))
@@ -107,7 +114,7 @@ def _frame_ranges(dot: ir.Dot, n: int) -> tuple[tuple[int, int], ...]:
     return ((0, n),) if dot.visible is None else dot.visible
 
 
-def _check_field(display: ir.Display, cols: Columns, groups: list[Group], warn) -> None:
+def _check_field(display: ir.Display, cols: Columns, groups_of, warn) -> None:
     width, height = display.field
     n, v = display.frame_count, display.samples_per_cycle
     # sum(|amp|) and the drift over the frames shown bound each axis; only a
@@ -124,7 +131,7 @@ def _check_field(display: ir.Display, cols: Columns, groups: list[Group], warn) 
         at1 = cols.center[ranged, axis] + cols.drift_per_cycle[ranged, axis] * t1
         out |= (np.minimum(at0, at1) - reach < 0) | (np.maximum(at0, at1) + reach > display.field[axis])
     suspects = set(ranged[out].tolist())
-    for g in groups:
+    for g in groups_of() if suspects else ():
         hits = [k for k in g.dots if k in suspects]
         if not hits:
             continue

@@ -27,7 +27,7 @@ from ..spec import appearance as looks
 from ..spec.density import resolve_densities
 from .checks import Group, check_display
 from .motion import _axes, _expand, _is_motion, _motion_tables  # noqa: F401 (read per dot; tests reach them here)
-from ..columns import columns
+from ..columns import columns, shown as shown_samples
 from ..diagnostics import Diagnostic, SpecError, pointer
 from ..spec.fastcheck import validate_document
 from ..spec.limits import DEFAULT_MAX_SAMPLES, MAX_COMPONENTS, MAX_MACRO_CALLS, MAX_SAMPLES_ENV, guarded  # noqa: F401 (the samples cap is documented here)
@@ -105,7 +105,7 @@ def _compile_document(
         doc, spec_dots, spec_figures, motions, figure_motions, models = _checked(doc, file)
         axes = {}
     meta = doc["display"]
-    return _compiled(doc, file, max_samples, spec_dots, spec_figures, motions, axes, figure_motions, models, meta)
+    return _compiled(doc, file, max_samples, spec_dots, spec_figures, motions, axes, figure_motions, models, meta, plain is not None)
 
 
 def _checked(doc: dict[str, Any], file: str | None) -> tuple:
@@ -161,7 +161,7 @@ def _checked(doc: dict[str, Any], file: str | None) -> tuple:
     return doc, spec_dots, spec_figures, motions, figure_motions, models
 
 
-def _compiled(doc, file, max_samples, spec_dots, spec_figures, motions, axes, figure_motions, models, meta) -> tuple[ir.Display, list[Diagnostic]]:
+def _compiled(doc, file, max_samples, spec_dots, spec_figures, motions, axes, figure_motions, models, meta, plain=False) -> tuple[ir.Display, list[Diagnostic]]:
     errors: list[Diagnostic] = []
     field = tuple(float(v) for v in meta.get("field", (320, 240)))
     appearance, dot_looks, figure_looks, monitor, errors = looks.appearance_of(doc, field, file)
@@ -178,6 +178,14 @@ def _compiled(doc, file, max_samples, spec_dots, spec_figures, motions, axes, fi
 
     # Dots and figures share one namespace.
     dots, names, groups = [], {}, []
+    block = None
+    if plain and not spec_figures:  # checked in one walk: the dots are born as columns, already normal
+        try:
+            block = walk.plain_block(spec_dots, axes, lambda i: _axes(spec_dots[i], motions[i], file), field, n_frames)
+        except (SpecError, ArithmeticError, ValueError, TypeError):
+            block = None  # the dot by dot path below reports it at its place
+    if block is not None:
+        dots, groups, spec_dots = list(block.dots()), None, ()
     for i, spec_dot in enumerate(spec_dots):
         name = spec_dot.get("name", f"dot{i + 1}")
         if name in names:
@@ -249,7 +257,7 @@ def _compiled(doc, file, max_samples, spec_dots, spec_figures, motions, axes, fi
             monitor=monitor,
         )
     )
-    samples = sum(_frames_shown(d.visible, n_frames) for d in display.dots)
+    samples = shown_samples(display)
     if samples > limit:
         _too_many(n_frames, len(display.dots), samples, limit, file)
     _check_reach(display, file)
@@ -279,11 +287,6 @@ def _regroup(dots: list[ir.Dot], groups: list[Group], before: tuple[ir.Dot, ...]
         seen.setdefault(key, g)
         members.setdefault(key, []).append(k)
     return [Group(g.pointer, g.label, tuple(members[key])) for key, g in seen.items()]
-
-
-def _frames_shown(windows: tuple | None, n_frames: int) -> int:
-    """Frames shown by normalised windows."""
-    return n_frames if windows is None else sum(b - a for a, b in windows)
 
 
 def _too_many(n_frames: int, n_dots: int, samples: int, limit: int, file: str | None) -> None:

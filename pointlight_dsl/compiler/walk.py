@@ -105,3 +105,72 @@ def _windows_ok(visible: list) -> bool:
             return False
         end = stop
     return True
+
+
+def plain_block(spec_dots: list, axes: dict, axes_of, field: tuple[float, float], n_frames: int):
+    """The top-level dots of a plain spec as a `columns.Block`, in the very
+    normal form `ir.normalise` gives them (so that it passes them by): each
+    distinct motion's components normalised once, centres moved by its
+    constant terms, windows merged and clipped.  ``axes[i]`` or else
+    ``axes_of(i)`` gives dot i's (x, y) components; SpecError from it (and
+    a number too large for a float) is the caller's to handle."""
+    import numpy as np
+
+    from .. import ir
+    from ..columns import Axis, Block, Columns
+
+    m = len(spec_dots)
+    default = (field[0] / 2, field[1] / 2)
+    names = [d["name"] if "name" in d else f"dot{i + 1}" for i, d in enumerate(spec_dots)]
+    center = np.array([d.get("center", default) for d in spec_dots], dtype=np.float64).reshape(m, 2)
+    drift = np.array([d.get("drift", (0.0, 0.0)) for d in spec_dots], dtype=np.float64).reshape(m, 2) + 0.0  # no -0.0
+    both = [axes[i] if i in axes else tuple(map(tuple, axes_of(i))) for i in range(m)]
+    columns = []
+    for axis in (0, 1):
+        # Each distinct tuple of components (the shared expansion of one motion
+        # string) normalised once, as ir.normalise does (keyed by identity; `both` keeps them alive).
+        seen: dict[int, int] = {}
+        normal: list[tuple[float, tuple]] = []
+        which = []
+        for pair in both:
+            comps = pair[axis]
+            k = seen.get(id(comps))
+            if k is None:
+                k = seen[id(comps)] = len(normal)
+                normal.append(ir.normalise_axis(tuple(comps)))
+            which.append(k)
+        k = np.array(which, dtype=np.intp)
+        center[:, axis] += np.array([off for off, _ in normal])[k]  # float(c + offset), as ir.normalise
+        size = np.array([len(c) for _, c in normal], dtype=np.intp)
+        flat = [np.array([getattr(c, key) for _, comps in normal for c in comps], dtype=np.float64) for key in ("freq", "amp", "phase_cycles")]
+        count = size[k]
+        src = np.repeat((np.cumsum(size) - size)[k], count) + (np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count))
+        columns.append(Axis(*(values[src] for values in flat), np.repeat(np.arange(m), count), count))
+    windowed, win = _windows(spec_dots, n_frames)
+    return Block(names, Columns(center, drift, tuple(columns), windowed, *win), n_frames)
+
+
+def _windows(spec_dots: list, n_frames: int):
+    """Each dot's windows as ir.normalise_windows makes them, as columns:
+    (windowed, (dot, first, end)).  Dots of one window each (a lifetime
+    written out) are clipped all at once."""
+    import numpy as np
+
+    from .. import ir
+
+    visible = [d.get("visible") for d in spec_dots]
+    given = [j for j, w in enumerate(visible) if w is not None]
+    if all(len(visible[j]) == 1 for j in given):
+        pairs = np.array([visible[j][0] for j in given], dtype=np.float64).reshape(-1, 2)
+        if not np.array_equal(pairs, np.trunc(pairs)) or (np.abs(pairs) > 2**52).any():
+            raise ValueError("windows of fractional or huge frame numbers")  # int() of each: the dot by dot path
+        first, end = np.maximum(pairs[:, 0], 0).astype(np.int64), np.minimum(pairs[:, 1], n_frames).astype(np.int64)
+        dots = np.array(given, dtype=np.int64)
+        windowed = np.zeros(len(spec_dots), dtype=bool)
+        windowed[dots] = ~((first == 0) & (end == n_frames) & (end > first))  # every frame: None
+        keep = (end > first) & windowed[dots]  # an empty window leaves the dot windowed, never shown
+        return windowed, (dots[keep], first[keep], end[keep])
+    windows = [None if w is None else ir.normalise_windows(tuple((int(a), int(b)) for a, b in w), n_frames) for w in visible]
+    flat = [(j, a, b) for j, w in enumerate(windows) if w is not None for a, b in w]
+    win = tuple(np.array(col, dtype=np.int64) for col in zip(*flat)) if flat else (np.zeros(0, np.int64),) * 3
+    return np.array([w is not None for w in windows], dtype=bool), win

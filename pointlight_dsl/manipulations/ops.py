@@ -281,15 +281,9 @@ def lifetime(dots: Dots, ctx: Context, *, frames: int, dots_: int, seed: int, pl
     # bisect_right: the first segment whose cumulative weight exceeds u (the last if rounding leaves u above them all).
     segment = np.minimum(np.searchsorted(cumulative, uniforms(seed, place, 2 * draw), side="right"), len(ends) - 1)
     u = uniforms(seed, place, 2 * draw + 1)
-    names = [f"{ctx.prefix}life{j + 1}-{kk}" for j, kk in zip(slot.tolist(), k.tolist())]
-    windows = list(zip(first.tolist(), end.tolist()))
-    made: list[ir.Dot | None] = [None] * len(names)
-    for s, (a, b) in enumerate(ends):
-        mine = np.flatnonzero(segment == s).tolist()
-        if mine:
-            for i, dot in zip(mine, _blends(a, b, u[mine], [names[i] for i in mine], [windows[i] for i in mine])):
-                made[i] = dot
-    return tuple(made)
+    prefix = ctx.prefix
+    names = [f"{prefix}life{j}-{kk}" for j, kk in zip((slot + 1).tolist(), k.tolist())]
+    return _lives(ends, segment, u, names, first, end, n).dots()
 
 
 def _phasors(comps: tuple[ir.Component, ...], freqs: list[float]) -> np.ndarray:
@@ -300,11 +294,41 @@ def _phasors(comps: tuple[ir.Component, ...], freqs: list[float]) -> np.ndarray:
     return z
 
 
-def _blend_axis(ca: tuple[ir.Component, ...], cb: tuple[ir.Component, ...], u: np.ndarray) -> list[tuple[ir.Component, ...]]:
-    """Σ (1-u)·A + u·B per frequency, for many u at once (phasor sums, vectorised)."""
+def _lives(ends, segment: np.ndarray, u: np.ndarray, names: list[str], first: np.ndarray, end: np.ndarray, n: int):
+    """The lives as a `columns.Block`: life i is (1-u_i)·A + u_i·B of its
+    segment's ends A, B (centre, components and drift blended alike), shown on
+    [first_i, end_i).  No dot object is made until one is asked for."""
+    from ..columns import Block, Columns
+
+    m = len(names)
+    center, drift = np.empty((m, 2)), np.empty((m, 2))
+    parts: tuple[list, list] = ([], [])
+    for s, (a, b) in enumerate(ends):
+        mine = np.flatnonzero(segment == s)
+        if not len(mine):
+            continue
+        um = u[mine]
+        w = 1.0 - um
+        for axis in (0, 1):
+            # + 0.0: no -0.0 (as ir.normalise makes of it), and a blend of zero drifts is 0.0.
+            center[mine, axis] = w * a.center[axis] + um * b.center[axis] + 0.0
+            drift[mine, axis] = w * a.drift_per_cycle[axis] + um * b.drift_per_cycle[axis] + 0.0
+            parts[axis].append((mine, _blend_axis(a.axes[axis], b.axes[axis], um)))
+    axes = tuple(_gathered(p, m) for p in parts)
+    whole = (first == 0) & (end == n)  # a life over every frame is a dot always in sight (visible None)
+    keep = ~whole
+    cols = Columns(center, drift, axes, keep, np.flatnonzero(keep), first[keep], end[keep])
+    canonical = all(bool((ax.freq > 0).all() and (ax.amp > 0).all() and ((ax.phase_cycles >= 0) & (ax.phase_cycles < 1)).all()) for ax in axes)
+    return Block(names, cols, n if canonical else None)
+
+
+def _blend_axis(ca: tuple[ir.Component, ...], cb: tuple[ir.Component, ...], u: np.ndarray):
+    """Σ (1-u)·A + u·B per frequency, for many u at once (phasor sums,
+    vectorised): (freq, amp, phase, count) of the kept components, row after
+    row, and how many each row keeps."""
     freqs = sorted({c.freq for c in ca} | {c.freq for c in cb} - {0.0})
     if not freqs:
-        return [()] * len(u)
+        return np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(len(u), dtype=np.intp)
     za, zb = _phasors(ca, freqs), _phasors(cb, freqs)
     w = (1.0 - u)[:, None]
     z = w * za + u[:, None] * zb
@@ -313,36 +337,22 @@ def _blend_axis(ca: tuple[ir.Component, ...], cb: tuple[ir.Component, ...], u: n
     keep = amp > 1e-12 * (w * np.abs(za) + u[:, None] * np.abs(zb))
     phase = (np.arctan2(z.imag, z.real) / (2 * math.pi)) % 1.0
     phase[phase == 1.0] = 0.0
-    amps, phases = amp.tolist(), phase.tolist()
-    if keep.all():
-        return [tuple(map(_component, freqs, ar, pr)) for ar, pr in zip(amps, phases)]
-    keeps = keep.tolist()
-    return [tuple(_component(f, a, p) for f, a, p, k in zip(freqs, ar, pr, kr) if k) for ar, pr, kr in zip(amps, phases, keeps)]
+    freq = np.broadcast_to(np.array(freqs, dtype=np.float64), amp.shape)
+    return freq[keep], amp[keep], phase[keep], keep.sum(axis=1)
 
 
-def _component(freq: float, amp: float, phase_cycles: float, _new=object.__new__, _cls=ir.Component) -> ir.Component:
-    """ir.Component(freq, amp, phase_cycles), without the frozen dataclass's
-    three object.__setattr__ calls: a lifetime display makes hundreds of
-    thousands.  The result is an ordinary Component (equal, hashable, frozen)."""
-    c = _new(_cls)
-    d = c.__dict__
-    d["freq"], d["amp"], d["phase_cycles"] = freq, amp, phase_cycles
-    return c
+def _gathered(parts: list, m: int):
+    """One axis's components of all m lives, dot after dot, from each segment's rows."""
+    from ..columns import Axis
 
-
-def _blends(a: ir.Dot, b: ir.Dot, u: np.ndarray, names: list[str], windows: list[tuple[int, int]]) -> list[ir.Dot]:
-    """The dots (1-u)·A + u·B, one per u: centre, components and drift blended alike."""
-    xs, ys = _blend_axis(a.x, b.x, u), _blend_axis(a.y, b.y, u)
-    w = 1.0 - u
-    cx, cy = (w * a.center[0] + u * b.center[0]).tolist(), (w * a.center[1] + u * b.center[1]).tolist()
-    # + 0.0: a blend of zero drifts is 0.0, never -0.0.
-    dx = (w * a.drift_per_cycle[0] + u * b.drift_per_cycle[0] + 0.0).tolist()
-    dy = (w * a.drift_per_cycle[1] + u * b.drift_per_cycle[1] + 0.0).tolist()
-    return [_dot(*fields) for fields in zip(names, zip(cx, cy), xs, ys, zip(dx, dy), ((win,) for win in windows))]
-
-
-def _dot(name, center, x, y, drift_per_cycle, visible, _new=object.__new__, _cls=ir.Dot) -> ir.Dot:
-    """ir.Dot(...) without the frozen dataclass's six object.__setattr__ calls (as `_component`)."""
-    d = _new(_cls)
-    d.__dict__.update(name=name, center=center, x=x, y=y, drift_per_cycle=drift_per_cycle, visible=visible)
-    return d
+    count = np.zeros(m, dtype=np.intp)
+    for mine, (_, _, _, c) in parts:
+        count[mine] = c
+    total = int(count.sum())
+    starts = np.cumsum(count) - count
+    flat = [np.empty(total) for _ in range(3)]
+    for mine, (freq, amp, phase, c) in parts:
+        at = np.repeat(starts[mine], c) + (np.arange(int(c.sum())) - np.repeat(np.cumsum(c) - c, c))
+        for out, values in zip(flat, (freq, amp, phase)):
+            out[at] = values
+    return Axis(*flat, np.repeat(np.arange(m), count), count)

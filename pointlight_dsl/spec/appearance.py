@@ -220,7 +220,12 @@ def assign(dots: list[ir.Dot], display: ir.Appearance | None, own: dict[str, ir.
         a = own.get(d.name)
         if a is None and "." in d.name:
             a = figures.get(d.name.split(".", 1)[0])
-        out.append(ir.Dot(d.name, d.center, d.x, d.y, d.drift_per_cycle, d.visible, a) if a is not None and a != display else d)
+        if a is None or a == display:
+            out.append(d)
+        elif hasattr(d, "with_appearance"):  # a view of columns stays one (columns.ColumnDot)
+            out.append(d.with_appearance(a))
+        else:
+            out.append(ir.Dot(d.name, d.center, d.x, d.y, d.drift_per_cycle, d.visible, a))
     return out
 
 
