@@ -7,7 +7,7 @@ import math
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from pointlight_dsl.spec.fastcheck import FAST_FROM_DOTS, dot_is_valid, validate_document
+from pointlight_dsl.spec.fastcheck import FAST_FROM_DOTS, dot_is_valid, dots_are_valid, validate_document
 from pointlight_dsl.spec.parser import validate
 
 values = st.one_of(
@@ -68,3 +68,18 @@ def test_valid_dots_take_the_fast_path():
     assert dot_is_valid({"name": "a", "center": [1, 2.5], "motion": ["circle(3)", {"macro": "line", "amp": 2}], "y": [{"freq": 1, "amp": 2, "phase": "0.5pi"}], "drift": [1, 0], "visible": [[0, 4], [6, 9.0]]})
     assert not dot_is_valid({"name": "a", "z": [[1, 2]]})
     assert not dot_is_valid({"center": [math.inf, True]})
+
+
+plain_dot = st.fixed_dictionaries(
+    {"name": st.sampled_from(["d1", "d2", "a-b", "x_1"]), "center": st.lists(st.integers(0, 9), min_size=2, max_size=2), "motion": st.just("circle(3)")},
+    optional={"visible": st.lists(st.lists(st.integers(0, 30), min_size=2, max_size=2), max_size=2), "drift": st.just([1, 0.5])},
+)
+
+
+@settings(max_examples=500, deadline=None)
+@given(st.lists(plain_dot, max_size=6), st.lists(dots, max_size=3), st.randoms())
+def test_all_dots_at_once_say_what_each_dot_says(plain, odd, rnd):
+    # Mostly plain dots of one shape (the batched path), with odd ones among them.
+    many = plain + odd
+    rnd.shuffle(many)
+    assert dots_are_valid(many) == all(map(dot_is_valid, many))

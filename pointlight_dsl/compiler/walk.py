@@ -18,7 +18,7 @@ from typing import Any
 
 from ..diagnostics import SpecError
 from ..spec.apparatus import resolve_lengths
-from ..spec.fastcheck import dot_is_valid
+from ..spec.fastcheck import dot_is_valid, dots_are_valid
 from ..spec.limits import MAX_MACRO_CALLS
 from ..spec.parser import _may_overflow_an_angle, validate
 from ..spec.schema import MAX_ITEMS
@@ -58,42 +58,41 @@ def plain_dots(doc: dict[str, Any], file: str | None, motion_tables, expand) -> 
     # Everything but the dots against the schema, with the first dot standing in.
     if not dot_is_valid(dots[0]) or validate({**doc, "dot": dots[:1]}, file):
         return None
+    if not dots_are_valid(dots):
+        return None
+    names = [d["name"] if "name" in d else f"dot{i + 1}" for i, d in enumerate(dots)]
+    if len(set(names)) != len(names):
+        return None
+    given = [d.get("motion", []) for d in dots]
+    calls = sum(m.count("(") if type(m) is str else sum(item.count("(") if isinstance(item, str) else 1 for item in (m if isinstance(m, list) else [m])) for m in given)
+    if calls > MAX_MACRO_CALLS:
+        return None
+    visible = [d["visible"] for d in dots if "visible" in d]
+    if all(len(v) == 1 for v in visible):
+        if not all(v[0][1] > v[0][0] for v in visible):
+            return None
+    elif not all(map(_windows_ok, visible)):
+        return None
     motions: dict[int, list] = {}
     axes: dict[int, tuple] = {}
     # Thousands of dots often share a handful of motion strings.
     shared: dict[str, tuple[list, tuple | None]] = {}
-    names: set[str] = set()
-    calls = 0
-    for i, dot in enumerate(dots):
-        if not dot_is_valid(dot):
-            return None
-        name = dot.get("name", f"dot{i + 1}")
-        if name in names:
-            return None
-        names.add(name)
-        motion = dot.get("motion", [])
-        for item in motion if isinstance(motion, list) else [motion]:
-            calls += item.count("(") if isinstance(item, str) else 1
-        if calls > MAX_MACRO_CALLS:
-            return None
-        alone = isinstance(motion, str) and "x" not in dot and "y" not in dot and "phase" not in dot
+    for i, (dot, motion) in enumerate(zip(dots, given)):
+        alone = type(motion) is str and "x" not in dot and "y" not in dot and "phase" not in dot
         if alone and motion in shared:
             motions[i], axes[i] = shared[motion]
-        else:
-            tables, errors = motion_tables(motion, ("dot", i, "motion"), file)
-            if errors:
-                return None
-            motions[i] = tables
-            if alone and len(tables) == 1:
-                try:
-                    # A problem (an angle out of range) is reported at its own dot by the long way.
-                    axes[i] = expand(*tables[0], file)
-                except SpecError:
-                    return None
-                shared[motion] = (tables, axes[i])
-        visible = dot.get("visible")
-        if visible is not None and not _windows_ok(visible):
+            continue
+        tables, errors = motion_tables(motion, ("dot", i, "motion"), file)
+        if errors:
             return None
+        motions[i] = tables
+        if alone and len(tables) == 1:
+            try:
+                # A problem (an angle out of range) is reported at its own dot by the long way.
+                axes[i] = expand(*tables[0], file)
+            except SpecError:
+                return None
+            shared[motion] = (tables, axes[i])
     return motions, axes
 
 

@@ -94,6 +94,37 @@ def dot_is_valid(dot: Any) -> bool:
     return True
 
 
+_NAMES = re.compile(r"(?:[A-Za-z0-9][A-Za-z0-9_-]*\n)*")  # DOT_NAME_PATTERN, a name a line
+_NUMBERS = frozenset((int, float))
+
+
+def dots_are_valid(dots: list) -> bool:
+    """What ``all(map(dot_is_valid, dots))`` says, checked a key at a time over
+    all the dots (thousands of dots of one shape cost a few list passes, not a
+    call per value).  A value of a kind it does not expect goes to
+    `dot_is_valid` with its dot, so the answer is the same."""
+    if not all(type(d) is dict for d in dots):
+        return all(map(dot_is_valid, dots))
+    keys = set().union(*dots)
+    if not keys <= _DOT_KEYS:
+        return False
+    for key in keys:
+        values = [d[key] for d in dots if key in d]
+        if key == "name":
+            plain = all(type(v) is str for v in values) and _NAMES.fullmatch("\n".join(values) + "\n")
+        elif key in ("center", "drift"):
+            plain = all(type(v) is list and len(v) == 2 for v in values) and {type(x) for v in values for x in v} <= _NUMBERS
+        elif key == "visible":
+            plain = all(type(v) is list and all(type(p) is list and len(p) == 2 for p in v) for v in values)
+            flat = [x for v in values for p in v for x in p] if plain else []
+            plain = plain and {type(x) for x in flat} <= {int} and min(flat, default=0) >= 0
+        else:
+            plain = key == "motion" and all(type(v) is str for v in values)  # strings are the compiler's to read
+        if not plain and not all(dot_is_valid({key: v}) for v in values):
+            return False
+    return True
+
+
 def validate_document(doc: Any, file: str | None) -> list[Diagnostic]:
     """The same diagnostics as ``validate(doc, file)``, faster for many dots."""
     dots = doc.get("dot") if isinstance(doc, dict) else None
