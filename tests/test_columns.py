@@ -131,3 +131,25 @@ def test_a_view_with_an_appearance_stays_a_view():
     display, _ = compile_document(doc)
     assert type(display.dots[-1]) is cols.ColumnDot and "_block" in display.dots[-1].__dict__
     assert display.dots[-1].appearance.shape == "square"
+
+
+def test_mask_and_scramble_as_columns_are_their_copies_as_objects(monkeypatch):
+    from pointlight_dsl.manipulations import copies
+
+    lists = (
+        ["mask(dots=300, seed=4)"],
+        ["mask(dots=40, seed=4, phases='same', region=[90, 60])"],
+        ["scramble(seed=2)"],
+        ["lifetime(frames=3, dots=9, seed=1)", "scramble(seed=3, region=[100, 80])", "mask(dots=50, seed=9)", "invert()"],
+        ["reverse()", "mask(dots=20, seed=5)", "phase_scramble(seed=1)"],
+    )
+    for calls in lists:
+        doc = {
+            "pointlight": 1,
+            "display": {"name": "m", "samples_per_cycle": 30, "cycles": 2, "manipulations": ["mask(dots=25, seed=2)"]},
+            "figure": [{"name": "w", "model": "walker()", "manipulations": calls}],
+        }
+        columnar = ir.to_json(compile_document(doc)[0])
+        with monkeypatch.context() as m:
+            m.setattr(copies, "sources", lambda dots, ctx: None)  # the dot by dot way
+            assert ir.to_json(compile_document(doc)[0]) == columnar, calls

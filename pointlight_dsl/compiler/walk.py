@@ -14,11 +14,13 @@ diagnostic; it only spares the valid spec the walks.
 from __future__ import annotations
 
 import json
+import math
+from itertools import chain, repeat
 from typing import Any
 
 from ..diagnostics import SpecError
 from ..spec.apparatus import resolve_lengths
-from ..spec.fastcheck import dot_is_valid, dots_are_valid
+from ..spec.fastcheck import dots_are_valid
 from ..spec.limits import MAX_MACRO_CALLS
 from ..spec.parser import _may_overflow_an_angle, validate
 from ..spec.schema import MAX_ITEMS
@@ -34,6 +36,25 @@ def document_text(doc: Any) -> str | None:
         return None
 
 
+_PLAIN_KEYS = frozenset(("name", "center", "motion", "visible", "drift"))
+
+
+def _text_of(doc: dict[str, Any], dots: list) -> str | None:
+    """What `document_text` shows of a document of valid dots for the checks
+    below, sparing the dots' names (which hold no number, angle or length)
+    and their centres and drifts (numbers, checked finite here); None: not finite."""
+    keys = set().union(*dots)
+    if not keys <= _PLAIN_KEYS:
+        return document_text(doc)
+    numbers = [x for key in ("center", "drift") if key in keys for d in dots if key in d for x in d[key]]
+    try:
+        if not math.isfinite(sum(numbers)):  # an infinity or NaN among them makes the sum one
+            return None
+    except OverflowError:  # an integer too large for a float
+        return None
+    return document_text({**{k: v for k, v in doc.items() if k != "dot"}, "dot": [d["motion"] for d in dots if "motion" in d]})
+
+
 def plain_dots(doc: dict[str, Any], file: str | None, motion_tables, expand) -> tuple[dict[int, list], dict[int, tuple]] | None:
     """Each top-level dot's motion tables (as ``motion_tables`` gives them),
     and the x and y components of each dot that is one motion string and
@@ -46,7 +67,9 @@ def plain_dots(doc: dict[str, Any], file: str | None, motion_tables, expand) -> 
     meta = doc.get("display")
     if not isinstance(meta, dict) or "manipulations" in meta:
         return None
-    text = document_text(doc)
+    if not dots_are_valid(dots):
+        return None
+    text = _text_of(doc, dots)
     # NaN and infinities, an angle that overflows, a length in degrees
     # ("2deg" becomes field units by [apparatus]): the long way does them.
     if text is None or "NaN" in text or "Infinity" in text or _may_overflow_an_angle(text):
@@ -56,19 +79,21 @@ def plain_dots(doc: dict[str, Any], file: str | None, motion_tables, expand) -> 
         if errors or resolved is not doc:
             return None
     # Everything but the dots against the schema, with the first dot standing in.
-    if not dot_is_valid(dots[0]) or validate({**doc, "dot": dots[:1]}, file):
-        return None
-    if not dots_are_valid(dots):
+    if validate({**doc, "dot": dots[:1]}, file):
         return None
     names = [d["name"] if "name" in d else f"dot{i + 1}" for i, d in enumerate(dots)]
     if len(set(names)) != len(names):
         return None
     given = [d.get("motion", []) for d in dots]
-    calls = sum(m.count("(") if type(m) is str else sum(item.count("(") if isinstance(item, str) else 1 for item in (m if isinstance(m, list) else [m])) for m in given)
+    strings = set(map(type, given)) == {str}
+    if strings:
+        calls = sum(map(str.count, given, repeat("(")))
+    else:
+        calls = sum(m.count("(") if type(m) is str else sum(item.count("(") if isinstance(item, str) else 1 for item in (m if isinstance(m, list) else [m])) for m in given)
     if calls > MAX_MACRO_CALLS:
         return None
     visible = [d["visible"] for d in dots if "visible" in d]
-    if all(len(v) == 1 for v in visible):
+    if set(map(len, visible)) <= {1}:
         if not all(v[0][1] > v[0][0] for v in visible):
             return None
     elif not all(map(_windows_ok, visible)):
@@ -77,6 +102,23 @@ def plain_dots(doc: dict[str, Any], file: str | None, motion_tables, expand) -> 
     axes: dict[int, tuple] = {}
     # Thousands of dots often share a handful of motion strings.
     shared: dict[str, tuple[list, tuple | None]] = {}
+    if strings and not {"x", "y", "phase"} & set().union(*dots):
+        # Each dot is one motion string and nothing else: each distinct string read and expanded once.
+        first: dict[str, int] = {}
+        for i, motion in enumerate(given):
+            first.setdefault(motion, i)
+        for motion, i in first.items():
+            tables, errors = motion_tables(motion, ("dot", i, "motion"), file)
+            if errors or len(tables) != 1:
+                break
+            try:
+                shared[motion] = (tables, expand(*tables[0], file))
+            except SpecError:
+                return None  # an angle out of range: reported at its own dot by the long way
+        else:
+            read = [shared[m] for m in given]
+            return dict(enumerate(r[0] for r in read)), dict(enumerate(r[1] for r in read))
+        shared.clear()
     for i, (dot, motion) in enumerate(zip(dots, given)):
         alone = type(motion) is str and "x" not in dot and "y" not in dot and "phase" not in dot
         if alone and motion in shared:
@@ -121,24 +163,18 @@ def plain_block(spec_dots: list, axes: dict, axes_of, field: tuple[float, float]
     m = len(spec_dots)
     default = (field[0] / 2, field[1] / 2)
     names = [d["name"] if "name" in d else f"dot{i + 1}" for i, d in enumerate(spec_dots)]
-    center = np.array([d.get("center", default) for d in spec_dots], dtype=np.float64).reshape(m, 2)
-    drift = np.array([d.get("drift", (0.0, 0.0)) for d in spec_dots], dtype=np.float64).reshape(m, 2) + 0.0  # no -0.0
-    both = [axes[i] if i in axes else tuple(map(tuple, axes_of(i))) for i in range(m)]
+    # fromiter over the pairs: twice as fast as np.array of a list of lists (a checked pair of numbers each).
+    center = np.fromiter(chain.from_iterable([d.get("center", default) for d in spec_dots]), np.float64, 2 * m).reshape(m, 2)
+    drift = np.fromiter(chain.from_iterable([d.get("drift", (0.0, 0.0)) for d in spec_dots]), np.float64, 2 * m).reshape(m, 2) + 0.0  # no -0.0
+    both = list(axes.values()) if len(axes) == m else [axes[i] if i in axes else tuple(map(tuple, axes_of(i))) for i in range(m)]
+    # Each distinct pair of component tuples (the shared expansion of one
+    # motion string) normalised once, as ir.normalise does (keyed by identity; `both` keeps them alive).
+    seen: dict[int, int] = {}
+    k = np.array([seen.setdefault(id(pair), len(seen)) for pair in both], dtype=np.intp)
+    distinct = list({id(pair): pair for pair in both}.values())
     columns = []
     for axis in (0, 1):
-        # Each distinct tuple of components (the shared expansion of one motion
-        # string) normalised once, as ir.normalise does (keyed by identity; `both` keeps them alive).
-        seen: dict[int, int] = {}
-        normal: list[tuple[float, tuple]] = []
-        which = []
-        for pair in both:
-            comps = pair[axis]
-            k = seen.get(id(comps))
-            if k is None:
-                k = seen[id(comps)] = len(normal)
-                normal.append(ir.normalise_axis(tuple(comps)))
-            which.append(k)
-        k = np.array(which, dtype=np.intp)
+        normal = [ir.normalise_axis(tuple(pair[axis])) for pair in distinct]
         center[:, axis] += np.array([off for off, _ in normal])[k]  # float(c + offset), as ir.normalise
         size = np.array([len(c) for _, c in normal], dtype=np.intp)
         flat = [np.array([getattr(c, key) for _, comps in normal for c in comps], dtype=np.float64) for key in ("freq", "amp", "phase_cycles")]
@@ -160,7 +196,7 @@ def _windows(spec_dots: list, n_frames: int):
     visible = [d.get("visible") for d in spec_dots]
     given = [j for j, w in enumerate(visible) if w is not None]
     if all(len(visible[j]) == 1 for j in given):
-        pairs = np.array([visible[j][0] for j in given], dtype=np.float64).reshape(-1, 2)
+        pairs = np.fromiter(chain.from_iterable([visible[j][0] for j in given]), np.float64, 2 * len(given)).reshape(-1, 2)
         if not np.array_equal(pairs, np.trunc(pairs)) or (np.abs(pairs) > 2**52).any():
             raise ValueError("windows of fractional or huge frame numbers")  # int() of each: the dot by dot path
         first, end = np.maximum(pairs[:, 0], 0).astype(np.int64), np.minimum(pairs[:, 1], n_frames).astype(np.int64)

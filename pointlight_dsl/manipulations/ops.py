@@ -17,6 +17,7 @@ from dataclasses import replace
 import numpy as np
 
 from .. import ir
+from . import copies
 from .context import Context
 from .rng import choice, uniform, uniforms
 
@@ -101,6 +102,12 @@ def region_box(region: tuple[float, float] | None, ctx: Context, default: Box) -
 def _point(box: Box, ux: float, uy: float) -> tuple[float, float]:
     x0, y0, x1, y1 = box
     return x0 + ux * (x1 - x0), y0 + uy * (y1 - y0)
+
+
+def _points(box: Box, ux: np.ndarray, uy: np.ndarray) -> np.ndarray:
+    """`_point` of many draws at once, (k, 2): the same float operations."""
+    x0, y0, x1, y1 = box
+    return np.stack([x0 + ux * (x1 - x0), y0 + uy * (y1 - y0)], axis=1).reshape(len(ux), 2)
 
 
 # --------------------------------------------------------------------------
@@ -200,6 +207,11 @@ def phase_scramble(dots: Dots, ctx: Context, *, seed: int, place: str) -> Dots:
 def scramble(dots: Dots, ctx: Context, *, seed: int, place: str, region: tuple[float, float] | None = None) -> Dots:
     """Dot i's centre moves to (x0 + u_{2i}·w, y0 + u_{2i+1}·h) of the region's box."""
     box = region_box(region, ctx, trajectory_box(dots, ctx) if region is None else (0, 0, 0, 0))
+    src = copies.sources(dots, ctx) if dots else None
+    if src is not None:  # as columns: the same numbers, no object a dot
+        i = np.arange(len(dots))
+        center = _points(box, uniforms(seed, place, 2 * i), uniforms(seed, place, 2 * i + 1))
+        return copies.copies(src, i, center, None, [d.name for d in dots], ctx.frame_count).dots()
     return tuple(replace(dot, center=_point(box, uniform(seed, place, 2 * i), uniform(seed, place, 2 * i + 1))) for i, dot in enumerate(dots))
 
 
@@ -213,6 +225,15 @@ def mask(
     if not dots:
         return dots
     box = region_box(region, ctx, (0.0, 0.0, float(ctx.field[0]), float(ctx.field[1])))
+    src = copies.sources(dots, ctx)
+    if src is not None:  # as columns: the same numbers, no object a copy
+        i = np.arange(dots_)
+        # choice(u, n) of each draw: floor(u * n), never n.
+        pick = np.minimum((uniforms(seed, place, 4 * i) * len(dots)).astype(np.int64), len(dots) - 1)
+        center = _points(box, uniforms(seed, place, 4 * i + 1), uniforms(seed, place, 4 * i + 2))
+        tau = uniforms(seed, place, 4 * i + 3) if phases == "random" else None
+        names = [f"{ctx.prefix}mask{j}" for j in range(1, dots_ + 1)]
+        return dots + copies.copies(src, pick, center, tau, names, ctx.frame_count).dots()
     added = []
     for i in range(dots_):
         marker = dots[choice(uniform(seed, place, 4 * i), len(dots))]

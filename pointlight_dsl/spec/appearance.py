@@ -10,7 +10,9 @@ only ever meets values it can show.  See docs/appearance.md.
 
 from __future__ import annotations
 
+import operator
 import re
+from itertools import repeat
 from typing import Any
 
 from .. import ir
@@ -194,7 +196,10 @@ def appearance_of(doc: dict[str, Any], field: tuple[float, float], file: str | N
     display = r.resolve(top) if top else None
     dots: dict[str, ir.Appearance] = {}
     figures: dict[str, ir.Appearance] = {}
-    for i, d in enumerate(doc.get("dot") or ()):
+    spec_dots = doc.get("dot") or ()
+    if isinstance(spec_dots, list) and set(map(type, spec_dots)) == {dict} and not any(map(operator.contains, spec_dots, repeat("appearance"))):
+        spec_dots = ()  # thousands of plain dots, none with its own appearance: looked through in C
+    for i, d in enumerate(spec_dots):
         if isinstance(d, dict) and isinstance(d.get("appearance"), dict):
             dots[d.get("name", f"dot{i + 1}")] = r.resolve(top + [(d["appearance"], ("dot", i, "appearance"))])
     for f, fig in enumerate(doc.get("figure") or ()):

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import re
+from itertools import chain
 from typing import Any
 
 from ..diagnostics import Diagnostic
@@ -110,16 +111,18 @@ def dots_are_valid(dots: list) -> bool:
         return False
     for key in keys:
         values = [d[key] for d in dots if key in d]
+        kinds = set(map(type, values))  # map, set and chain run in C: a few passes, not a call a value
         if key == "name":
-            plain = all(type(v) is str for v in values) and _NAMES.fullmatch("\n".join(values) + "\n")
+            plain = kinds == {str} and _NAMES.fullmatch("\n".join(values) + "\n")
         elif key in ("center", "drift"):
-            plain = all(type(v) is list and len(v) == 2 for v in values) and {type(x) for v in values for x in v} <= _NUMBERS
+            plain = kinds == {list} and set(map(len, values)) == {2} and set(map(type, chain.from_iterable(values))) <= _NUMBERS
         elif key == "visible":
-            plain = all(type(v) is list and all(type(p) is list and len(p) == 2 for p in v) for v in values)
-            flat = [x for v in values for p in v for x in p] if plain else []
-            plain = plain and {type(x) for x in flat} <= {int} and min(flat, default=0) >= 0
+            inner = list(chain.from_iterable(values)) if kinds == {list} else [None]
+            plain = set(map(type, inner)) <= {list} and set(map(len, inner)) <= {2}
+            flat = list(chain.from_iterable(inner)) if plain else []
+            plain = plain and set(map(type, flat)) <= {int} and min(flat, default=0) >= 0
         else:
-            plain = key == "motion" and all(type(v) is str for v in values)  # strings are the compiler's to read
+            plain = key == "motion" and kinds == {str}  # strings are the compiler's to read
         if not plain and not all(dot_is_valid({key: v}) for v in values):
             return False
     return True
