@@ -101,6 +101,9 @@ def _from_dots(dots) -> Columns:
     )
 
 
+_NONE: dict = {}
+
+
 def _build(display: Display) -> Columns:
     dots = display.dots
     # Runs of dots that are views of one block, in its order: [block, first, end]; other dots: [None, [dots]].
@@ -108,7 +111,7 @@ def _build(display: Display) -> Columns:
     k = 0
     while k < len(dots):
         d = dots[k]
-        own = d.__dict__
+        own = getattr(d, "__dict__", _NONE)  # a dot of another kind (with slots) is read by its fields
         k += 1
         block = own.get("_block")
         last = runs[-1] if runs else None

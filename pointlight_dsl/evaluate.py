@@ -66,28 +66,36 @@ def positions_at(display: Display, t: np.ndarray, fidelity: str = "exact") -> np
     if fidelity == "appendix":
         return _positions_appendix(display, np.asarray(t, dtype=np.float32))
     t = np.asarray(t, dtype=np.float64)
+    # The numbers from the display's columns (a view of columns is not made
+    # into component objects), as Python floats: the same scalars as the IR's.
+    cols = columns(display)
+    center, drift = cols.center.tolist(), cols.drift_per_cycle.tolist()
+    terms = []
+    for axis in cols.axes:
+        bounds = np.concatenate([[0], np.cumsum(axis.count)]).tolist()
+        terms.append((list(zip(axis.freq.tolist(), axis.phase_cycles.tolist(), axis.amp.tolist())), bounds))
     # Accumulate each axis in a contiguous row, in place, a cache-sized block
     # of times at a time: the work is all sin(), so memory traffic is the rest.
     out = np.empty((len(display.dots), 2, len(t)), dtype=np.float64)
     for start in range(0, len(t), _BLOCK):
         tb = t[start : start + _BLOCK]
         arg, whole = np.empty_like(tb), np.empty_like(tb)
-        for d, dot in enumerate(display.dots):
-            for axis, comps in enumerate(dot.axes):
+        for d in range(len(center)):
+            for axis, (comps, bounds) in enumerate(terms):
                 acc = out[d, axis, start : start + _BLOCK]
-                acc[...] = dot.center[axis]
-                if dot.drift_per_cycle[axis]:
-                    np.multiply(tb, dot.drift_per_cycle[axis], out=arg)
+                acc[...] = center[d][axis]
+                if drift[d][axis]:
+                    np.multiply(tb, drift[d][axis], out=arg)
                     acc += arg
-                for c in comps:
-                    np.multiply(tb, c.freq, out=arg)
-                    arg += c.phase_cycles
+                for freq, phase, amp in comps[bounds[d] : bounds[d + 1]]:
+                    np.multiply(tb, freq, out=arg)
+                    arg += phase
                     # Reduced to [0, 1) cycles first, so sin stays exact for large t.
                     np.floor(arg, out=whole)
                     arg -= whole
                     arg *= 2 * np.pi
                     np.sin(arg, out=arg)
-                    arg *= c.amp
+                    arg *= amp
                     acc += arg
     return np.ascontiguousarray(out.transpose(2, 0, 1))
 

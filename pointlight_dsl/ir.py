@@ -274,6 +274,9 @@ def _same_floats(new: tuple[float, float], old: tuple) -> bool:
     )
 
 
+_NO_FIELDS: dict = {}
+
+
 def normalise(display: Display) -> Display:
     """The canonical form of a display; positions are unchanged (to rounding)."""
     n = display.frame_count
@@ -294,7 +297,7 @@ def normalise(display: Display) -> Display:
     while k < len(given):
         dot = given[k]
         k += 1
-        block = dot.__dict__.get("_block")
+        block = getattr(dot, "__dict__", _NO_FIELDS).get("_block")
         if block is not None and block.canonical_frames == n:
             # A view of columns made canonical for this display (columns.Block): a whole block at once.
             run = block.run_at(given, k - 1) if dot.__dict__["_i"] == 0 else 0
