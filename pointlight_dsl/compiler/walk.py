@@ -14,11 +14,13 @@ diagnostic; it only spares the valid spec the walks.
 from __future__ import annotations
 
 import json
+import math
+from itertools import chain, repeat
 from typing import Any
 
 from ..diagnostics import SpecError
 from ..spec.apparatus import resolve_lengths
-from ..spec.fastcheck import dot_is_valid
+from ..spec.fastcheck import dots_are_valid
 from ..spec.limits import MAX_MACRO_CALLS
 from ..spec.parser import _may_overflow_an_angle, validate
 from ..spec.schema import MAX_ITEMS
@@ -34,6 +36,25 @@ def document_text(doc: Any) -> str | None:
         return None
 
 
+_PLAIN_KEYS = frozenset(("name", "center", "motion", "visible", "drift"))
+
+
+def _text_of(doc: dict[str, Any], dots: list) -> str | None:
+    """What `document_text` shows of a document of valid dots for the checks
+    below, sparing the dots' names (which hold no number, angle or length)
+    and their centres and drifts (numbers, checked finite here); None: not finite."""
+    keys = set().union(*dots)
+    if not keys <= _PLAIN_KEYS:
+        return document_text(doc)
+    numbers = [x for key in ("center", "drift") if key in keys for d in dots if key in d for x in d[key]]
+    try:
+        if not math.isfinite(sum(numbers)):  # an infinity or NaN among them makes the sum one
+            return None
+    except OverflowError:  # an integer too large for a float
+        return None
+    return document_text({**{k: v for k, v in doc.items() if k != "dot"}, "dot": [d["motion"] for d in dots if "motion" in d]})
+
+
 def plain_dots(doc: dict[str, Any], file: str | None, motion_tables, expand) -> tuple[dict[int, list], dict[int, tuple]] | None:
     """Each top-level dot's motion tables (as ``motion_tables`` gives them),
     and the x and y components of each dot that is one motion string and
@@ -46,7 +67,9 @@ def plain_dots(doc: dict[str, Any], file: str | None, motion_tables, expand) -> 
     meta = doc.get("display")
     if not isinstance(meta, dict) or "manipulations" in meta:
         return None
-    text = document_text(doc)
+    if not dots_are_valid(dots):
+        return None
+    text = _text_of(doc, dots)
     # NaN and infinities, an angle that overflows, a length in degrees
     # ("2deg" becomes field units by [apparatus]): the long way does them.
     if text is None or "NaN" in text or "Infinity" in text or _may_overflow_an_angle(text):
@@ -56,44 +79,62 @@ def plain_dots(doc: dict[str, Any], file: str | None, motion_tables, expand) -> 
         if errors or resolved is not doc:
             return None
     # Everything but the dots against the schema, with the first dot standing in.
-    if not dot_is_valid(dots[0]) or validate({**doc, "dot": dots[:1]}, file):
+    if validate({**doc, "dot": dots[:1]}, file):
+        return None
+    names = [d["name"] if "name" in d else f"dot{i + 1}" for i, d in enumerate(dots)]
+    if len(set(names)) != len(names):
+        return None
+    given = [d.get("motion", []) for d in dots]
+    strings = set(map(type, given)) == {str}
+    if strings:
+        calls = sum(map(str.count, given, repeat("(")))
+    else:
+        calls = sum(m.count("(") if type(m) is str else sum(item.count("(") if isinstance(item, str) else 1 for item in (m if isinstance(m, list) else [m])) for m in given)
+    if calls > MAX_MACRO_CALLS:
+        return None
+    visible = [d["visible"] for d in dots if "visible" in d]
+    if set(map(len, visible)) <= {1}:
+        if not all(v[0][1] > v[0][0] for v in visible):
+            return None
+    elif not all(map(_windows_ok, visible)):
         return None
     motions: dict[int, list] = {}
     axes: dict[int, tuple] = {}
     # Thousands of dots often share a handful of motion strings.
     shared: dict[str, tuple[list, tuple | None]] = {}
-    names: set[str] = set()
-    calls = 0
-    for i, dot in enumerate(dots):
-        if not dot_is_valid(dot):
-            return None
-        name = dot.get("name", f"dot{i + 1}")
-        if name in names:
-            return None
-        names.add(name)
-        motion = dot.get("motion", [])
-        for item in motion if isinstance(motion, list) else [motion]:
-            calls += item.count("(") if isinstance(item, str) else 1
-        if calls > MAX_MACRO_CALLS:
-            return None
-        alone = isinstance(motion, str) and "x" not in dot and "y" not in dot and "phase" not in dot
+    if strings and not {"x", "y", "phase"} & set().union(*dots):
+        # Each dot is one motion string and nothing else: each distinct string read and expanded once.
+        first: dict[str, int] = {}
+        for i, motion in enumerate(given):
+            first.setdefault(motion, i)
+        for motion, i in first.items():
+            tables, errors = motion_tables(motion, ("dot", i, "motion"), file)
+            if errors or len(tables) != 1:
+                break
+            try:
+                shared[motion] = (tables, expand(*tables[0], file))
+            except SpecError:
+                return None  # an angle out of range: reported at its own dot by the long way
+        else:
+            read = [shared[m] for m in given]
+            return dict(enumerate(r[0] for r in read)), dict(enumerate(r[1] for r in read))
+        shared.clear()
+    for i, (dot, motion) in enumerate(zip(dots, given)):
+        alone = type(motion) is str and "x" not in dot and "y" not in dot and "phase" not in dot
         if alone and motion in shared:
             motions[i], axes[i] = shared[motion]
-        else:
-            tables, errors = motion_tables(motion, ("dot", i, "motion"), file)
-            if errors:
-                return None
-            motions[i] = tables
-            if alone and len(tables) == 1:
-                try:
-                    # A problem (an angle out of range) is reported at its own dot by the long way.
-                    axes[i] = expand(*tables[0], file)
-                except SpecError:
-                    return None
-                shared[motion] = (tables, axes[i])
-        visible = dot.get("visible")
-        if visible is not None and not _windows_ok(visible):
+            continue
+        tables, errors = motion_tables(motion, ("dot", i, "motion"), file)
+        if errors:
             return None
+        motions[i] = tables
+        if alone and len(tables) == 1:
+            try:
+                # A problem (an angle out of range) is reported at its own dot by the long way.
+                axes[i] = expand(*tables[0], file)
+            except SpecError:
+                return None
+            shared[motion] = (tables, axes[i])
     return motions, axes
 
 
@@ -105,3 +146,66 @@ def _windows_ok(visible: list) -> bool:
             return False
         end = stop
     return True
+
+
+def plain_block(spec_dots: list, axes: dict, axes_of, field: tuple[float, float], n_frames: int):
+    """The top-level dots of a plain spec as a `columns.Block`, in the very
+    normal form `ir.normalise` gives them (so that it passes them by): each
+    distinct motion's components normalised once, centres moved by its
+    constant terms, windows merged and clipped.  ``axes[i]`` or else
+    ``axes_of(i)`` gives dot i's (x, y) components; SpecError from it (and
+    a number too large for a float) is the caller's to handle."""
+    import numpy as np
+
+    from .. import ir
+    from ..columns import Axis, Block, Columns
+
+    m = len(spec_dots)
+    default = (field[0] / 2, field[1] / 2)
+    names = [d["name"] if "name" in d else f"dot{i + 1}" for i, d in enumerate(spec_dots)]
+    # fromiter over the pairs: twice as fast as np.array of a list of lists (a checked pair of numbers each).
+    center = np.fromiter(chain.from_iterable([d.get("center", default) for d in spec_dots]), np.float64, 2 * m).reshape(m, 2)
+    drift = np.fromiter(chain.from_iterable([d.get("drift", (0.0, 0.0)) for d in spec_dots]), np.float64, 2 * m).reshape(m, 2) + 0.0  # no -0.0
+    both = list(axes.values()) if len(axes) == m else [axes[i] if i in axes else tuple(map(tuple, axes_of(i))) for i in range(m)]
+    # Each distinct pair of component tuples (the shared expansion of one
+    # motion string) normalised once, as ir.normalise does (keyed by identity; `both` keeps them alive).
+    seen: dict[int, int] = {}
+    k = np.array([seen.setdefault(id(pair), len(seen)) for pair in both], dtype=np.intp)
+    distinct = list({id(pair): pair for pair in both}.values())
+    columns = []
+    for axis in (0, 1):
+        normal = [ir.normalise_axis(tuple(pair[axis])) for pair in distinct]
+        center[:, axis] += np.array([off for off, _ in normal])[k]  # float(c + offset), as ir.normalise
+        size = np.array([len(c) for _, c in normal], dtype=np.intp)
+        flat = [np.array([getattr(c, key) for _, comps in normal for c in comps], dtype=np.float64) for key in ("freq", "amp", "phase_cycles")]
+        count = size[k]
+        src = np.repeat((np.cumsum(size) - size)[k], count) + (np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count))
+        columns.append(Axis(*(values[src] for values in flat), np.repeat(np.arange(m), count), count))
+    windowed, win = _windows(spec_dots, n_frames)
+    return Block(names, Columns(center, drift, tuple(columns), windowed, *win), n_frames)
+
+
+def _windows(spec_dots: list, n_frames: int):
+    """Each dot's windows as ir.normalise_windows makes them, as columns:
+    (windowed, (dot, first, end)).  Dots of one window each (a lifetime
+    written out) are clipped all at once."""
+    import numpy as np
+
+    from .. import ir
+
+    visible = [d.get("visible") for d in spec_dots]
+    given = [j for j, w in enumerate(visible) if w is not None]
+    if all(len(visible[j]) == 1 for j in given):
+        pairs = np.fromiter(chain.from_iterable([visible[j][0] for j in given]), np.float64, 2 * len(given)).reshape(-1, 2)
+        if not np.array_equal(pairs, np.trunc(pairs)) or (np.abs(pairs) > 2**52).any():
+            raise ValueError("windows of fractional or huge frame numbers")  # int() of each: the dot by dot path
+        first, end = np.maximum(pairs[:, 0], 0).astype(np.int64), np.minimum(pairs[:, 1], n_frames).astype(np.int64)
+        dots = np.array(given, dtype=np.int64)
+        windowed = np.zeros(len(spec_dots), dtype=bool)
+        windowed[dots] = ~((first == 0) & (end == n_frames) & (end > first))  # every frame: None
+        keep = (end > first) & windowed[dots]  # an empty window leaves the dot windowed, never shown
+        return windowed, (dots[keep], first[keep], end[keep])
+    windows = [None if w is None else ir.normalise_windows(tuple((int(a), int(b)) for a, b in w), n_frames) for w in visible]
+    flat = [(j, a, b) for j, w in enumerate(windows) if w is not None for a, b in w]
+    win = tuple(np.array(col, dtype=np.int64) for col in zip(*flat)) if flat else (np.zeros(0, np.int64),) * 3
+    return np.array([w is not None for w in windows], dtype=bool), win

@@ -10,7 +10,9 @@ only ever meets values it can show.  See docs/appearance.md.
 
 from __future__ import annotations
 
+import operator
 import re
+from itertools import repeat
 from typing import Any
 
 from .. import ir
@@ -194,7 +196,10 @@ def appearance_of(doc: dict[str, Any], field: tuple[float, float], file: str | N
     display = r.resolve(top) if top else None
     dots: dict[str, ir.Appearance] = {}
     figures: dict[str, ir.Appearance] = {}
-    for i, d in enumerate(doc.get("dot") or ()):
+    spec_dots = doc.get("dot") or ()
+    if isinstance(spec_dots, list) and set(map(type, spec_dots)) == {dict} and not any(map(operator.contains, spec_dots, repeat("appearance"))):
+        spec_dots = ()  # thousands of plain dots, none with its own appearance: looked through in C
+    for i, d in enumerate(spec_dots):
         if isinstance(d, dict) and isinstance(d.get("appearance"), dict):
             dots[d.get("name", f"dot{i + 1}")] = r.resolve(top + [(d["appearance"], ("dot", i, "appearance"))])
     for f, fig in enumerate(doc.get("figure") or ()):
@@ -220,7 +225,12 @@ def assign(dots: list[ir.Dot], display: ir.Appearance | None, own: dict[str, ir.
         a = own.get(d.name)
         if a is None and "." in d.name:
             a = figures.get(d.name.split(".", 1)[0])
-        out.append(ir.Dot(d.name, d.center, d.x, d.y, d.drift_per_cycle, d.visible, a) if a is not None and a != display else d)
+        if a is None or a == display:
+            out.append(d)
+        elif hasattr(d, "with_appearance"):  # a view of columns stays one (columns.ColumnDot)
+            out.append(d.with_appearance(a))
+        else:
+            out.append(ir.Dot(d.name, d.center, d.x, d.y, d.drift_per_cycle, d.visible, a))
     return out
 
 

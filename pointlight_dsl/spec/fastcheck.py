@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import re
+from itertools import chain
 from typing import Any
 
 from ..diagnostics import Diagnostic
@@ -90,6 +91,39 @@ def dot_is_valid(dot: Any) -> bool:
     if "visible" in dot:
         w = dot["visible"]
         if not (isinstance(w, list) and all(isinstance(p, list) and len(p) == 2 and all(_integer(v) and v >= 0 for v in p) for p in w)):
+            return False
+    return True
+
+
+_NAMES = re.compile(r"(?:[A-Za-z0-9][A-Za-z0-9_-]*\n)*")  # DOT_NAME_PATTERN, a name a line
+_NUMBERS = frozenset((int, float))
+
+
+def dots_are_valid(dots: list) -> bool:
+    """What ``all(map(dot_is_valid, dots))`` says, checked a key at a time over
+    all the dots (thousands of dots of one shape cost a few list passes, not a
+    call per value).  A value of a kind it does not expect goes to
+    `dot_is_valid` with its dot, so the answer is the same."""
+    if not all(type(d) is dict for d in dots):
+        return all(map(dot_is_valid, dots))
+    keys = set().union(*dots)
+    if not keys <= _DOT_KEYS:
+        return False
+    for key in keys:
+        values = [d[key] for d in dots if key in d]
+        kinds = set(map(type, values))  # map, set and chain run in C: a few passes, not a call a value
+        if key == "name":
+            plain = kinds == {str} and _NAMES.fullmatch("\n".join(values) + "\n")
+        elif key in ("center", "drift"):
+            plain = kinds == {list} and set(map(len, values)) == {2} and set(map(type, chain.from_iterable(values))) <= _NUMBERS
+        elif key == "visible":
+            inner = list(chain.from_iterable(values)) if kinds == {list} else [None]
+            plain = set(map(type, inner)) <= {list} and set(map(len, inner)) <= {2}
+            flat = list(chain.from_iterable(inner)) if plain else []
+            plain = plain and set(map(type, flat)) <= {int} and min(flat, default=0) >= 0
+        else:
+            plain = key == "motion" and kinds == {str}  # strings are the compiler's to read
+        if not plain and not all(dot_is_valid({key: v}) for v in values):
             return False
     return True
 
