@@ -8,7 +8,7 @@ sub-frame value, then a test of the period's fractions.  Arrays only.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -156,14 +156,18 @@ def find_period(
         seeds += [1.0 / f0[i] for i in _peaks(harmonic_score(af, ap, f0, harmonics), 2)]
     tried: list[float] = []
     for s in seeds:
-        for q in (s / 2, s, 2 * s):
+        # (The grid's last step may pass the bound by a fraction of a bin.)
+        for q in (s / 2, min(max(s, lo), hi), 2 * s):
             if lo <= q <= hi and all(abs(q - t) > 0.02 * t for t in tried):
                 tried.append(q)
     band = harmonics / coarse  # cycles per frame: every candidate's top harmonic
     cands: list[Candidate] = []
     for q in tried:
         k = _band_harmonics(band, q, frames)
-        p = _refine(y, q, df, k, lo, hi)
+        # Two Gauss-Newton steps (enough for exact data's periods to compare
+        # at rounding); the last digits are spent on the period chosen (and
+        # those a warning names), not on every one.
+        p = _refine(y, q, df, k, lo, hi, newton_steps=2)
         if any(abs(p - c.period_frames) <= 1e-3 * p for c in cands):
             continue
         cands.append(Candidate(p, held_out(y, p, k), k))
@@ -180,8 +184,10 @@ def find_period(
     p = best.period_frames
     if best.harmonics != harmonics:
         p = _refine(y, p, df / 4, harmonics, lo, hi)
+    else:
+        p = _polish(y, p, df, harmonics, lo, hi)
     close = tuple(
-        c
+        replace(c, period_frames=_polish(y, c.period_frames, df, c.harmonics, lo, hi))
         for c in cands
         if c is not best and c.held_out <= (1 + CLOSE) * best.held_out + floor and not _multiple(c.period_frames, p) and abs(c.period_frames - p) > 0.02 * p
     )
@@ -318,12 +324,19 @@ def _rss_fast(y: np.ndarray, period_frames: float, harmonics: int) -> float:
     return max(float(np.einsum("ij,ij->", y, y)) - explained, 0.0)
 
 
-def _refine(y: np.ndarray, coarse: float, df: float, harmonics: int, lo: float, hi: float) -> float:
-    """Golden-section search around a coarse period, then Gauss-Newton."""
+def _refine(y: np.ndarray, coarse: float, df: float, harmonics: int, lo: float, hi: float, newton_steps: int = 8) -> float:
+    """Golden-section search around a coarse period, then Gauss-Newton steps."""
     step = coarse * coarse * df  # one spectral bin, in frames of period
     a, b = max(lo, coarse - 2 * step), min(hi, coarse + 2 * step)
-    p = _golden(lambda q: _rss_fast(y, q, harmonics), a, b, tol=1e-2 * max(step, 1e-3))
-    return min(max(_gauss_newton(y, p, harmonics), a), b)
+    # A tenth of a bin: Gauss-Newton goes on from there to the last digits.
+    p = _golden(lambda q: _rss_fast(y, q, harmonics), a, b, tol=0.1 * max(step, 1e-3))
+    return min(max(_gauss_newton(y, p, harmonics, newton_steps), a), b)
+
+
+def _polish(y: np.ndarray, p: float, df: float, harmonics: int, lo: float, hi: float) -> float:
+    """Gauss-Newton from a golden-section result, kept within the bins it was searched in."""
+    step = p * p * df
+    return min(max(_gauss_newton(y, p, harmonics), max(lo, p - 2 * step)), min(hi, p + 2 * step))
 
 
 def _golden(f, a: float, b: float, tol: float) -> float:
@@ -342,10 +355,26 @@ def _golden(f, a: float, b: float, tol: float) -> float:
     return c if fc < fd else d
 
 
+def _residual_fast(y: np.ndarray, period_frames: float, harmonics: int) -> np.ndarray:
+    """The residual of the K-harmonic fit, flattened (gaps as 0): by the
+    normal equations (Cholesky of A'A) for data without gaps, several times
+    cheaper than a QR on tall windows; the basis is well conditioned
+    (cond(A'A) of a few), so r = y - A beta keeps nearly every digit."""
+    if np.isfinite(y).all():
+        a, _, _ = design(times(y.shape[0], period_frames), harmonics)
+        try:
+            c = np.linalg.cholesky(a.T @ a)
+            beta = np.linalg.solve(c.T, np.linalg.solve(c, a.T @ y))
+            return (y - a @ beta).ravel()
+        except np.linalg.LinAlgError:
+            pass
+    r = solve(y, period_frames, harmonics)[1]
+    return np.where(np.isfinite(r), r, 0.0).ravel()
+
+
 def _gauss_newton(y: np.ndarray, p: float, harmonics: int, steps: int = 8) -> float:
     def residual(q: float) -> np.ndarray:
-        r = solve(y, q, harmonics)[1]
-        return np.where(np.isfinite(r), r, 0.0).ravel()
+        return _residual_fast(y, q, harmonics)
 
     r = residual(p)
     cost = float(r @ r)
