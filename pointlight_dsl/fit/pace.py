@@ -156,12 +156,45 @@ def warp_size(phase: np.ndarray, period_frames: float) -> float:
     return float(np.max(np.abs(phase - line)) * period_frames)
 
 
-def steady_window(cycles: Cycles, min_cycles: float = 2.0) -> tuple[int, int] | None:
+def _periods_alike(whole: np.ndarray) -> bool:
+    """Whole cycles' periods alike: every two neighbours' mean within
+    PERIOD_SPREAD of the median, and every single one within twice that.
+    A cycle start placed late lengthens one cycle and shortens the next by
+    as much, which the two cycles' mean does not see; a change of pace
+    moves both."""
+    median = float(np.median(whole))
+    if np.max(np.abs(whole / median - 1)) > 2 * PERIOD_SPREAD:
+        return False
+    pairs = 0.5 * (whole[1:] + whole[:-1]) if len(whole) >= 2 else whole
+    return bool(np.max(np.abs(pairs / median - 1)) <= PERIOD_SPREAD)
+
+
+def travel_speeds(centre: np.ndarray, cycles: Cycles) -> np.ndarray:
+    """Per segment (as `Cycles.amplitude`): the net travel of the figure's
+    centre (frames, dims) over it per frame; over a whole cycle the sway
+    cancels and this is the stride length over the stride's duration."""
+    edges = np.concatenate([[0.0], cycles.starts, [cycles.frames - 1.0]])
+    idx = np.arange(len(centre), dtype=np.float64)
+    out = []
+    for a, b in zip(edges[:-1], edges[1:]):
+        if b - a < 1 or not np.isfinite(centre).all():
+            out.append(math.nan)
+            continue
+        ends = np.array([[np.interp(t, idx, centre[:, d]) for d in range(centre.shape[1])] for t in (a, b)])
+        out.append(float(np.linalg.norm(ends[1] - ends[0]) / (b - a)))
+    return np.array(out)
+
+
+def steady_window(cycles: Cycles, min_cycles: float = 2.0, speed: np.ndarray | None = None) -> tuple[int, int] | None:
     """The longest window (in frames) of at least ``min_cycles`` cycles that
-    are alike: each whole cycle's period within PERIOD_SPREAD of the run's
-    median, every cycle's amplitude within AMPLITUDE_SPREAD of it and its
-    share at least TEMPLATE_SHARE; the partial cycles at the recording's
-    ends may join a run.  (first, end) in frames, end excluded; None if none."""
+    are alike: the whole cycles' periods alike (`_periods_alike`), every
+    cycle's amplitude within AMPLITUDE_SPREAD of the run's median and its
+    share at least TEMPLATE_SHARE, and with ``speed`` (`travel_speeds`) of a
+    figure that travels (a median travel per cycle above the median
+    amplitude) every whole cycle's speed within SPEED_SPREAD of the median:
+    setting off and slowing down are not the walk.  The partial cycles at
+    the recording's ends may join a run.  (first, end) in frames, end
+    excluded; None if none."""
     p = cycles.periods
     amp, share = cycles.amplitude, cycles.share
     edges = np.concatenate([[0.0], cycles.starts, [cycles.frames - 1.0]])
@@ -173,9 +206,11 @@ def steady_window(cycles: Cycles, min_cycles: float = 2.0) -> tuple[int, int] | 
                 break
             whole = p[max(i - 1, 0) : max(j - 1, 0)][: max(0, min(j, segments - 1) - max(i, 1))]
             aa = amp[i:j]
-            if len(whole) and np.max(np.abs(whole / np.median(whole) - 1)) > PERIOD_SPREAD:
+            if len(whole) and not _periods_alike(whole):
                 continue
             if np.max(np.abs(aa / np.median(aa) - 1)) > AMPLITUDE_SPREAD:
+                continue
+            if speed is not None and not _speeds_alike(speed[max(i, 1) : min(j, segments - 1)], whole, aa):
                 continue
             first, end = int(math.ceil(edges[i])), int(math.floor(edges[j])) + 1
             mean_p = float(np.mean(p)) if len(p) else float(end - first)
@@ -184,6 +219,19 @@ def steady_window(cycles: Cycles, min_cycles: float = 2.0) -> tuple[int, int] | 
             if best is None or end - first > best[1] - best[0]:
                 best = (first, end)
     return best
+
+
+SPEED_SPREAD = 0.3  # a travelling figure's whole cycles: each one's speed within 30% of the run's median
+
+
+def _speeds_alike(speed: np.ndarray, periods: np.ndarray, amplitude: np.ndarray) -> bool:
+    speed = speed[np.isfinite(speed)]
+    if not len(speed) or not len(periods):
+        return True
+    median = float(np.median(speed))
+    if median * float(np.median(periods)) <= float(np.median(amplitude)):
+        return True  # on the spot (a treadmill): the travel is the sway's
+    return bool(np.max(np.abs(speed / median - 1)) <= SPEED_SPREAD)
 
 
 JUMP = 5.0  # a frame whose change of pose is this many times the window's median is a jump
