@@ -75,29 +75,36 @@ def test_walker_period_is_the_stride(pldc, tmp_path, cycles, noise):
     assert report["left_right_swap"] < 0.5
 
 
-@pytest.mark.parametrize("cycles", [3, 6])
+@pytest.mark.parametrize("cycles", [2, 3, 6])
 def test_walker_with_a_speed_ramp(pldc, tmp_path, cycles):
     """Speed from 0.9 to 1.1 of its mean: the mean period within 1%, and every
-    cycle's period reported, following the ramp (each within 3% of the truth)."""
+    cycle's period reported, following the ramp (each within 3% of the truth);
+    at 2, 3 and 6 cycles."""
     csv, frames = _recording(tmp_path, cycles, noise=0.5, ramp=0.1)
     report, r, _ = _fit(pldc, tmp_path, csv)
     pace = report["pace"]
     periods = np.array(pace["cycle_periods_frames"])
     assert len(periods) >= cycles - 1
-    # The mean period: the window's frames over its cycles on the tracked time base.
-    assert pace["mean_period_frames"] == pytest.approx(PERIOD, rel=0.01)
-    assert report["period_frames"] == pytest.approx(PERIOD, rel=0.01)
+    # The mean period: the window's frames over its cycles on the tracked time
+    # base.  The ramp's phase runs from 0 at the first frame to frames / PERIOD
+    # at the last, so the true mean is (frames - 1) frames over that many cycles.
+    mean = (frames - 1) / (frames / PERIOD)
+    assert pace["mean_period_frames"] == pytest.approx(mean, rel=0.01)
+    assert report["period_frames"] == pytest.approx(mean, rel=0.01)
     # The truth: how long the ramp's phase takes to advance one cycle from each start found.
     phase = _phase_ramp(frames, frames / PERIOD, 0.1)
     starts = np.array(pace["cycle_starts_frames"])
     truth = np.interp(np.interp(starts[:-1], np.arange(frames), phase) + 1, phase, np.arange(frames)) - starts[:-1]
     assert periods == pytest.approx(truth, rel=0.03)
-    assert periods[0] > periods[-1]  # slower cycles first
+    if len(periods) >= 2:  # (two cycles hold one whole cycle between their ends)
+        assert periods[0] > periods[-1]  # slower cycles first
     assert "cycle by cycle" in r.out
     # A warped time base gives one clean cycle: closer than the plain fit, and the warp's size is reported.
     warped, _, _ = _fit(pldc, tmp_path, csv, "--warp")
     assert warped["pace"]["warped"] and warped["pace"]["warp_frames"] > 1
-    assert warped["rms_field"] < 0.75 * report["rms_field"]  # the noise (0.5 an axis, 0.71 a position) is the floor
+    # The noise (0.5 an axis, 0.71 a position) is the floor; over two cycles
+    # the plain fit bends less far from the ramp, and the warp gains less.
+    assert warped["rms_field"] < (0.75 if cycles >= 3 else 0.8) * report["rms_field"]
 
 
 def test_two_exact_cycles_of_the_library_walker(pldc, tmp_path):
