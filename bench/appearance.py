@@ -8,10 +8,10 @@
     run (goal for the Gaussians: <= 1.2x).  The runs are interleaved, so load
     from other processes hits them alike; medians and fastest are printed.
 (b) the html player in Chromium: 1,000 Gaussian dots (sigma 2 px), the time
-    of one frame's evaluation and drawing (pointlightPlayer.seek) averaged
-    over 300 frames, against 1,000 default discs in the same browser
-    (goal: under 2 ms a frame), and a bare loop over as many pixels that
-    shows the machine's pace in the same run (a loaded machine slows all).
+    of one frame's evaluation and drawing (pointlightPlayer.seek), the median
+    of 600 frames (and their mean), against 1,000 default discs in the same
+    browser (goal: under 2 ms a frame), and a bare loop over as many pixels
+    that shows the machine's pace in the same run (a loaded machine slows all).
 """
 
 from __future__ import annotations
@@ -76,9 +76,12 @@ def web_spec(dots: int, appearance: str) -> str:
     return "\n".join(lines) + "\n"
 
 
+# Each frame timed alone (performance.now() is coarsened to about 0.1 ms in
+# the page, so the median of 600 frames, 2 passes, is the figure), and the mean.
 TIME_FRAMES = (
-    "(() => { const p = window.pointlightPlayer; p.seek(0); const t0 = performance.now();"
-    " for (let f = 1; f <= 300; f++) p.seek(f % 300); return (performance.now() - t0) / 300; })()"
+    "(() => { const p = window.pointlightPlayer, ts = []; p.seek(0); const t0 = performance.now();"
+    " for (let f = 1; f <= 600; f++) { const t = performance.now(); p.seek(f % 300); ts.push(performance.now() - t); }"
+    " const mean = (performance.now() - t0) / 600; ts.sort((a, b) => a - b); return [ts[300], mean]; })()"
 )
 
 
@@ -110,12 +113,17 @@ def web_bench(repeat: int, tmp: Path) -> None:
         steps.append({"eval": BARE_LOOP})
     results = webdriver.run(steps, viewport=(1300, 760))["results"]
     runs = [results[i : i + len(pages) + 1] for i in range(0, len(results), len(pages) + 1)]
-    per = {name: [r[i] for r in runs] for i, name in enumerate(pages)}
-    per["bare loop (pace)"] = [r[-1] for r in runs]
+    per = {name: [r[i][0] for r in runs] for i, name in enumerate(pages)}
+    means = {name: [r[i][1] for r in runs] for i, name in enumerate(pages)}
+    pace = [r[-1] for r in runs]
     base = statistics.median(per["default discs"])
-    print("html player in Chromium, 1,000 dots at 1280x720, ms a frame (evaluation and drawing, 300 frames):")
+    print(f"html player in Chromium, 1,000 dots at 1280x720, ms a frame (evaluation and drawing; median of 600 frames a run, {repeat} runs):")
     for name, ms in per.items():
-        print(f"  {name:15s} median {statistics.median(ms):6.3f} ms  fastest {min(ms):6.3f} ms  ratio to default discs {statistics.median(ms) / base:.2f}")
+        print(f"  {name:15s} median {statistics.median(ms):6.3f} ms  (runs {', '.join(f'{m:.2f}' for m in ms)}; means {', '.join(f'{m:.2f}' for m in means[name])})"
+              f"  ratio to default discs {statistics.median(ms) / base:.2f}")
+    gauss = statistics.median(per["Gaussians"])
+    print(f"  bare loop (pace) median {statistics.median(pace):6.3f} ms; Gaussians / pace {statistics.median([g / b for g, b in zip(per['Gaussians'], pace)]):.2f}")
+    print(f"goal < 2 ms a frame for 1,000 Gaussian dots: {'met' if gauss < 2 else 'NOT met'} ({gauss:.3f} ms)")
 
 
 def main(argv: list[str] | None = None) -> int:

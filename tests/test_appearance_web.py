@@ -89,3 +89,35 @@ def test_html_dark_dots_on_a_light_background(tmp_path, pldc):
     (page,) = canvases(tmp_path, pldc, [spec('shape = "disc"\nsize = "3px"')], "--dot-colour", "black", "--background", "white")
     cx, cy = to_px(*CENTRES[1])
     assert int(page[0, 0]) == 255 and int(page[int(cy), int(cx)]) == 0
+
+
+SEEK_AND_READ = "(() => { pointlightPlayer.seek(FRAME); return " + READ_RED + "; })()"
+
+
+def test_html_frames_in_sequence_equal_lossless_mp4_with_overlaps_and_styles(tmp_path, pldc):
+    # The player redraws only what changed since the last frame: moving,
+    # overlapping dots of three styles, seeked in one page, each frame against the mp4's.
+    lines = ["pointlight = 1", "[display]", 'name = "moving"', "samples_per_cycle = 6", "cycles = 1", "endpoint = false",
+             "[appearance]", 'shape = "gaussian"', 'size = "2.5px"']
+    looks = ['{shape = "disc", size = "3.3px", color = "#a0a0a0"}', '{shape = "square", size = "2px"}', ""]
+    for i in range(12):
+        lines += ["[[dot]]", f"center = [{40 + 19.3 * i:.2f}, {60 + 7.1 * (i % 5):.2f}]",
+                  f"x = [[1, {4 + i % 4}.5, {30 * i}]]", f"y = [[1, 3.25, {45 * i}]]"]
+        if looks[i % 3]:
+            lines.append(f"appearance = {looks[i % 3]}")
+    text = "\n".join(lines) + "\n"
+    path = tmp_path / "moving.toml"
+    path.write_text(text)
+    out = tmp_path / "moving.html"
+    assert pldc("compile", path, "--backend", "html", "-o", out, "--size", "640x480").code == 0
+    order = [0, 1, 2, 5, 3, 4, 0]  # forwards, a jump back and a wrap
+    steps = [{"goto": out.as_uri() + "#frame=0"}] + [{"eval": SEEK_AND_READ.replace("FRAME", str(f))} for f in order]
+    result = webdriver.run(steps)
+    assert result["errors"] == [] and result["requests"] == []
+    video = mp4_frames(tmp_path, pldc, text)
+    assert len(video) == 6
+    for f, (w, h, data) in zip(order, result["results"]):
+        page = np.frombuffer(base64.b64decode(data), dtype=np.uint8).reshape(h, w)
+        diff = np.abs(page.astype(int) - video[f].astype(int))
+        assert diff.max() <= 1, (f, diff.max(), int((diff > 0).sum()))
+        assert (video[f] > 0).sum() > 100  # the dots are on the picture

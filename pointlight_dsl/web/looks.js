@@ -50,70 +50,117 @@
     return out;
   }
 
-  /* A painter for one canvas: draw(xy, shown, map, ratio) puts a frame on ctx. */
+  /* A painter for one canvas: draw(xy, shown, map, ratio) puts a frame on ctx.
+   *
+   * Kept fast enough for 1,000 Gaussian dots a frame: the image is one
+   * Uint32Array view written a word a pixel from a packed table; each dot
+   * writes its pixel whenever its key beats the key held for that pixel,
+   * so the pixel ends with the largest key's colour without a second pass;
+   * the previous frame is undone box by box with native fills; the Gaussian's
+   * rows are cut to the 4-sigma circle before the loop; nothing is allocated
+   * while drawing (the buffers grow only when a bigger frame needs them). */
   function painter(ctx, L, styleOfDot) {
-    const tab = table(L), n = L.styles.length, steps = L.steps;
-    let W = 0, H = 0, img = null, acc = null, touched = new Int32Array(1 << 16), count = 0;
+    const tab = table(L), n = L.styles.length, steps = L.steps, cut = L.cut;
+    const lut = new Uint32Array(tab.length / 3), bytes = new Uint8Array(lut.buffer);
+    for (let k = 0; k < lut.length; k++) {
+      bytes[4 * k] = tab[3 * k]; bytes[4 * k + 1] = tab[3 * k + 1]; bytes[4 * k + 2] = tab[3 * k + 2]; bytes[4 * k + 3] = 255;
+    }
+    const bg = lut[0];
+    const span = (steps + 1) * n; // keys are q * n + s < span
+    let W = 0, H = 0, img = null, out = null, acc = null, stamp = 0;
+    // Runs [start, end) of flat pixel indices written this frame and the last: the last frame's go back to the background.
+    let runs = new Int32Array(1 << 14), nRuns = 0, undo = new Int32Array(1 << 14), nUndo = 0;
+    let ex = new Float64Array(64), ey = new Float64Array(64), xx = new Float64Array(64), yy = new Float64Array(64);
     function size(w, h) {
       W = w; H = h;
       img = ctx.createImageData(W, H);
+      out = new Uint32Array(img.data.buffer);
+      out.fill(bg);
       acc = new Int32Array(W * H);
-      const d = img.data;
-      for (let i = 0; i < W * H; i++) { d[4 * i] = tab[0]; d[4 * i + 1] = tab[1]; d[4 * i + 2] = tab[2]; d[4 * i + 3] = 255; }
-      count = 0;
+      nRuns = nUndo = 0;
+      stamp = 0;
     }
-    let ex = new Float64Array(64), ey = new Float64Array(64);
-    function dot(s, cx, cy, scale) {
-      const st = L.styles[s], size = st.unit === "px" ? st.size : st.size * scale;
-      const gauss = st.shape === "gaussian", disc = st.shape === "disc";
-      const reach = gauss ? size * L.cut : size;
-      const k = Math.ceil(2 * reach) + 2;
-      const x0 = Math.floor(Math.min(Math.max(cx, -reach - 2), W + reach + 2) - reach);
-      const y0 = Math.floor(Math.min(Math.max(cy, -reach - 2), H + reach + 2) - reach);
-      const c0 = Math.max(x0, 0), c1 = Math.min(x0 + k, W), r0 = Math.max(y0, 0), r1 = Math.min(y0 + k, H);
-      if (c0 >= c1 || r0 >= r1) return;
-      const s2 = size * size, two = 2 * s2, cut2 = L.cut * L.cut * s2;
-      if (gauss) {
-        // exp(-x^2/2s^2) * exp(-y^2/2s^2), as shapes.coverage: one exp a column and a row.
-        if (ex.length < k) { ex = new Float64Array(2 * k); ey = new Float64Array(2 * k); }
-        for (let col = c0; col < c1; col++) { const d = (col - cx) + 0.5; ex[col - c0] = Math.exp(-(d * d) / two); }
-        for (let row = r0; row < r1; row++) { const d = (row - cy) + 0.5; ey[row - r0] = Math.exp(-(d * d) / two); }
+    function room(rows) {
+      if (2 * (nRuns + rows) > runs.length) { const t = new Int32Array(2 * runs.length + 2 * rows); t.set(runs); runs = t; }
+      return runs;
+    }
+    /* The Gaussian at pixel centres, exp(-x^2/2s^2) * exp(-y^2/2s^2) (one exp a
+     * column and a row, as shapes._gaussian_patches), 0 where x^2 + y^2 > (cut s)^2. */
+    function gauss(s, size, cx, cy, c0, c1, r0, r1, acc, out, stamp, runs) {
+      const two = 2 * (size * size), cut2 = cut * cut * (size * size), kc = c1 - c0;
+      if (ex.length < kc || ey.length < r1 - r0) {
+        const m = 2 * Math.max(kc, r1 - r0);
+        ex = new Float64Array(m); ey = new Float64Array(m); xx = new Float64Array(m); yy = new Float64Array(m);
       }
+      const ex_ = ex, ey_ = ey, xx_ = xx, yy_ = yy;
+      let r = 2 * nRuns;
+      for (let j = 0; j < kc; j++) { const d = ((c0 + j) - cx) + 0.5; xx_[j] = d * d; ex_[j] = Math.exp(-(d * d) / two); }
+      for (let j = 0; j < r1 - r0; j++) { const d = ((r0 + j) - cy) + 0.5; yy_[j] = d * d; ey_[j] = Math.exp(-(d * d) / two); }
       for (let row = r0; row < r1; row++) {
-        const dy0 = row - cy, dy1 = (row + 1) - cy, ddy = (dy0 + 0.5) * (dy0 + 0.5), eyr = gauss ? ey[row - r0] : 0;
-        const base = row * W;
+        // steps is a power of two (4096): scaling the row's factor first changes no bit of (ex * ey) * steps.
+        const ddy = yy_[row - r0], eys = ey_[row - r0] * steps, base = row * W + c0;
+        // x^2 falls then rises along a row: the pixels inside the cut are one run.
+        let a = 0, b = kc;
+        while (a < b && xx_[a] + ddy > cut2) a++;
+        while (b > a && xx_[b - 1] + ddy > cut2) b--;
+        if (a === b) continue;
+        runs[r++] = base + a; runs[r++] = base + b;
+        for (let j = a; j < b; j++) {
+          // |0 is floor here: the value is at least 0.5.
+          const key = ((ex_[j] * eys + 0.5) | 0) * n + s, i = base + j;
+          if (key + stamp > acc[i]) { acc[i] = key + stamp; out[i] = lut[key]; }
+        }
+      }
+      nRuns = r >> 1;
+    }
+    /* Discs and squares: the pixel's exact area inside the shape, as shapes.coverage. */
+    function area(s, disc, size, cx, cy, c0, c1, r0, r1, acc, out, stamp, runs) {
+      let r = 2 * nRuns;
+      for (let row = r0; row < r1; row++) {
+        const dy0 = row - cy, dy1 = (row + 1) - cy, base = row * W;
+        runs[r++] = base + c0; runs[r++] = base + c1;
         for (let col = c0; col < c1; col++) {
-          const dx0 = col - cx;
+          const dx0 = col - cx, dx1 = (col + 1) - cx;
           let w;
-          if (gauss) {
-            const ddx = (dx0 + 0.5) * (dx0 + 0.5);
-            if (ddx + ddy > cut2) continue;
-            w = ex[col - c0] * eyr;
-          } else if (disc) {
-            const dx1 = (col + 1) - cx;
+          if (disc) {
             w = quadrant(dx1, dy1, size) - quadrant(dx0, dy1, size) - quadrant(dx1, dy0, size) + quadrant(dx0, dy0, size);
             w = Math.min(Math.max(w, 0), 1);
           } else {
-            const dx1 = (col + 1) - cx;
             w = Math.min(Math.max(Math.min(dx1, size) - Math.max(dx0, -size), 0), 1) * Math.min(Math.max(Math.min(dy1, size) - Math.max(dy0, -size), 0), 1);
           }
           const q = Math.floor(w * steps + 0.5);
           if (q === 0) continue;
-          const i = base + col, key = q * n + s, old = acc[i];
-          if (old === 0) {
-            if (count === touched.length) { const t = new Int32Array(2 * count); t.set(touched); touched = t; }
-            touched[count++] = i;
-            acc[i] = key;
-          } else if (key > old) acc[i] = key;
+          const key = q * n + s, i = base + col;
+          if (key + stamp > acc[i]) { acc[i] = key + stamp; out[i] = lut[key]; }
         }
       }
+      nRuns = r >> 1;
+    }
+    function dot(s, cx, cy, scale) {
+      const st = L.styles[s], size = st.unit === "px" ? st.size : st.size * scale;
+      const gaussian = st.shape === "gaussian";
+      const reach = gaussian ? size * cut : size;
+      const k = Math.ceil(2 * reach) + 2;
+      // A far-off dot stays off the picture, as shapes.ShapeRenderer clips it.
+      const x0 = Math.floor(Math.min(Math.max(cx, -reach - 2), W + reach + 2) - reach);
+      const y0 = Math.floor(Math.min(Math.max(cy, -reach - 2), H + reach + 2) - reach);
+      const c0 = Math.max(x0, 0), c1 = Math.min(x0 + k, W), r0 = Math.max(y0, 0), r1 = Math.min(y0 + k, H);
+      if (c0 >= c1 || r0 >= r1) return;
+      const runs = room(r1 - r0);
+      if (gaussian) gauss(s, size, cx, cy, c0, c1, r0, r1, acc, out, stamp, runs);
+      else area(s, st.shape === "disc", size, cx, cy, c0, c1, r0, r1, acc, out, stamp, runs);
     }
     return function draw(xy, shown, map, ratio) {
       const w = ctx.canvas.width, h = ctx.canvas.height;
       if (w !== W || h !== H) size(w, h);
-      const d = img.data;
-      for (let j = 0; j < count; j++) { const i = touched[j]; d[4 * i] = tab[0]; d[4 * i + 1] = tab[1]; d[4 * i + 2] = tab[2]; }
-      count = 0;
+      // Undo the previous frame: its boxes back to the background.
+      for (let r = 0; r < 2 * nUndo; r += 2) {
+        for (let i = undo[r], e = undo[r + 1]; i < e; i++) out[i] = bg;
+      }
+      nRuns = 0;
+      // acc holds stamp + key: a pixel's key from an earlier frame is below this frame's stamp, so acc needs no clearing.
+      stamp += span;
+      if (stamp > 0x3fffffff - span) { acc.fill(0); stamp = span; }
       const scale = map.scale * ratio, fh = map.fieldHeight;
       for (let k = 0; k < shown.length; k++) {
         if (!shown[k]) continue;
@@ -121,11 +168,7 @@
         const cx = (map.ox * ratio) + scale * xy[2 * k], cy = (map.oy * ratio) + scale * (fh - xy[2 * k + 1]);
         dot(styleOfDot ? styleOfDot[k] : 0, cx, cy, scale);
       }
-      for (let j = 0; j < count; j++) {
-        const i = touched[j], t = acc[i] * 3;
-        d[4 * i] = tab[t]; d[4 * i + 1] = tab[t + 1]; d[4 * i + 2] = tab[t + 2];
-        acc[i] = 0;
-      }
+      const t = undo; undo = runs; runs = t; nUndo = nRuns;
       ctx.putImageData(img, 0, 0);
     };
   }
