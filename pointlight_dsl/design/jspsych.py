@@ -72,11 +72,11 @@ def add_arguments(parser: argparse.ArgumentParser, command: str) -> None:
 
 
 def plugin_source() -> str:
-    """plugin-pointlight.js: the evaluator, the timing, then the plugin."""
+    """plugin-pointlight.js: the evaluator, the timing, the appearance (the html player's), then the plugin."""
     plugin = web.script("plugin.js").replace("PLDC_VERSION", __version__)
     return (
-        f"/* plugin-pointlight.js, written by pldc {__version__}: pointlight.js, timing.js, then plugin.js */\n"
-        + web.script("pointlight.js") + "\n" + web.script("timing.js") + "\n" + plugin
+        f"/* plugin-pointlight.js, written by pldc {__version__}: pointlight.js, timing.js, looks.js, then plugin.js */\n"
+        + web.script("pointlight.js") + "\n" + web.script("timing.js") + "\n" + web.script("looks.js") + "\n" + plugin
     )
 
 

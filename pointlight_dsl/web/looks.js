@@ -173,6 +173,81 @@
     };
   }
 
+  // shapes.W_STEPS and shapes.GAUSS_CUT, for looks made here from an IR (the html backend sends its own).
+  const STEPS = 4096, CUT = 4;
+
+  /* L(v) for v = 0..255 of an IR's monitor, as ir.Monitor.levels. */
+  function monitorLevels(m) {
+    const out = [];
+    for (let v = 0; v < 256; v++) {
+      let L = null;
+      if (m.lut) {
+        L = m.lut[m.lut.length - 1][1];
+        for (let k = 0; k + 1 < m.lut.length; k++) {
+          const v0 = m.lut[k][0], l0 = m.lut[k][1], v1 = m.lut[k + 1][0], l1 = m.lut[k + 1][1];
+          if (v <= v1) { L = l0 + (l1 - l0) * (v - v0) / (v1 - v0); break; }
+        }
+      } else L = m.black_cd_m2 + (m.white_cd_m2 - m.black_cd_m2) * Math.pow(v / 255, m.gamma);
+      out.push(L);
+    }
+    return out;
+  }
+
+  /* The looks of an IR object (as `pldc ir` prints it), resolved as
+   * shapes.looks resolves them: the options (shape, size [value, "field" or
+   * "px"], colour [r, g, b], background, luminance, background_luminance;
+   * null: not given) over each dot's appearance (already merged with its
+   * figure's and the display's), over the defaults (a disc of
+   * o.defaultSize, white on black).  Throws an Error saying what is wrong. */
+  function fromIR(ir, o, scalePx) {
+    const d = ir.display, base = d.appearance || {}, m = d.monitor || null;
+    const given = (v) => v !== null && v !== undefined;
+    const bg = o.background || base.background || [0, 0, 0];
+    const bgLum = given(o.background_luminance) ? o.background_luminance : (o.background ? null : (given(base.background_luminance_cd_m2) ? base.background_luminance_cd_m2 : null));
+    const one = (a) => {
+      const shape = o.shape || a.shape || "disc";
+      const [size, unit] = given(o.size) ? o.size : given(a.size) ? [a.size, a.size_unit || "field"] : o.defaultSize;
+      const px = unit === "px" ? size : size * scalePx;
+      if (!(px > 0 && px <= 32)) throw new Error("pointlight: the dot size must be more than 0 and at most 32 pixels on this canvas, got " + px + " px");
+      if (o.colour) return { shape: shape, size: size, unit: unit, colour: o.colour, lum: null };
+      if (given(o.luminance)) return { shape: shape, size: size, unit: unit, colour: [255, 255, 255], lum: o.luminance };
+      return { shape: shape, size: size, unit: unit, colour: a.color || [255, 255, 255], lum: given(a.luminance_cd_m2) ? a.luminance_cd_m2 : null };
+    };
+    const styles = [], index = new Map(), of = [];
+    for (const dot of ir.dots) {
+      const look = one(dot.appearance || base), key = JSON.stringify(look);
+      if (!index.has(key)) { index.set(key, styles.length); styles.push(look); }
+      of.push(index.get(key));
+    }
+    if (!styles.length) styles.push(one(base));
+    const wanted = styles.filter((s) => s.lum !== null).map((s) => s.lum).concat(bgLum !== null ? [bgLum] : []);
+    if (wanted.length && !m) throw new Error("pointlight: a luminance needs the monitor model: add black_cd_m2, white_cd_m2 and gamma (or a measured lut) to the spec's [apparatus]");
+    const levels = m ? monitorLevels(m) : null;
+    for (const v of wanted) {
+      if (v < levels[0] || v > levels[255]) throw new Error("pointlight: " + v + " cd/m2 is beyond what the monitor reaches (" + levels[0] + " to " + levels[255] + " cd/m2)");
+    }
+    const space = (colour, lum) => (!m ? colour.slice() : lum !== null ? [lum, lum, lum] : colour.map((c) => levels[c]));
+    return {
+      steps: STEPS, cut: CUT,
+      styles: styles.map((s) => ({ shape: s.shape, size: s.size, unit: s.unit, dot: space(s.colour, s.lum) })),
+      style_of_dot: styles.length > 1 ? of : null,
+      background: space(bg, bgLum),
+      levels: levels,
+    };
+  }
+
+  /* Whether an IR object asks for [appearance] anywhere (else the plain discs of pointlight.js draw it). */
+  function hasAppearance(ir) {
+    return !!(ir.display.appearance || ir.dots.some((d) => d.appearance));
+  }
+
+  /* The farthest a dot of these looks reaches from its centre, in device px. */
+  function reachPx(L, scale) {
+    let r = 0;
+    for (const s of L.styles) r = Math.max(r, (s.unit === "px" ? s.size : s.size * scale) * (s.shape === "gaussian" ? L.cut : 1));
+    return r;
+  }
+
   /* With the page's options holding `looks`, Pointlight.draw paints by them
    * (player.js is unchanged: a page without [appearance] has no looks.js). */
   function install(P, L) {
@@ -188,7 +263,7 @@
     };
   }
 
-  root.PointlightLooks = { painter: painter, table: table, quadrant: quadrant, install: install };
+  root.PointlightLooks = { painter: painter, table: table, quadrant: quadrant, install: install, fromIR: fromIR, hasAppearance: hasAppearance, reachPx: reachPx };
   if (typeof document !== "undefined" && root.Pointlight) {
     const el = document.getElementById("pointlight-options");
     const opts = el ? JSON.parse(el.textContent) : null;

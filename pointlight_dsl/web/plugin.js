@@ -1,6 +1,13 @@
 /* plugin.js: a jsPsych 8 plugin that plays a pldc display (needs
- * pointlight.js before it, and jsPsych's browser build for jsPsychModule;
- * `pldc jspsych` writes both parts as one file, plugin-pointlight.js).
+ * pointlight.js, timing.js and looks.js before it, and jsPsych's browser
+ * build for jsPsychModule; `pldc jspsych` writes them as one file,
+ * plugin-pointlight.js).
+ *
+ * The display's [appearance] (docs/format.md §10: shape, size, colour,
+ * luminance through the monitor model, on the display, a figure or a dot)
+ * is drawn by looks.js exactly as the html player draws it; the trial's
+ * dot_shape, dot_size, dot_color, background, luminance and
+ * background_luminance override the spec's.
  *
  * The stimulus is an IR object as `pldc ir` prints it, evaluated frame by
  * frame in the browser (float64, drift and visibility included): the frame
@@ -32,10 +39,21 @@ var jsPsychPointlight = (function (jspsych, P) {
       response_ends_trial: { type: jspsych.ParameterType.BOOL, default: true },
       /** The trial ends when the stimulus has been shown; false: it loops until a response. */
       trial_ends_after_stimulus: { type: jspsych.ParameterType.BOOL, default: true },
-      /** Dot radius in field units. */
-      dot_radius: { type: jspsych.ParameterType.FLOAT, default: 1.5 },
-      dot_color: { type: jspsych.ParameterType.STRING, default: "#ffffff" },
-      background_color: { type: jspsych.ParameterType.STRING, default: "#000000" },
+      /** The dot's shape: "disc", "gaussian" or "square"; null: the spec's (else a disc). */
+      dot_shape: { type: jspsych.ParameterType.STRING, default: null },
+      /** The dot's size (disc radius, half the square's side, Gaussian sigma): a number in field units or "3px"; null: the spec's (else dot_radius). */
+      dot_size: { type: jspsych.ParameterType.STRING, default: null },
+      /** Dot radius in field units (the older name of a numeric dot_size); null: the spec's, else 1.5. */
+      dot_radius: { type: jspsych.ParameterType.FLOAT, default: null },
+      /** A CSS colour; null: the spec's, else white.  dot_colour is the same parameter. */
+      dot_color: { type: jspsych.ParameterType.STRING, default: null },
+      dot_colour: { type: jspsych.ParameterType.STRING, default: null },
+      /** A CSS colour; null: the spec's, else black.  background is the same parameter. */
+      background_color: { type: jspsych.ParameterType.STRING, default: null },
+      background: { type: jspsych.ParameterType.STRING, default: null },
+      /** The dot's and the background's luminance in cd/m2 (the stimulus's monitor model maps them to grey levels); null: the spec's. */
+      luminance: { type: jspsych.ParameterType.FLOAT, default: null },
+      background_luminance: { type: jspsych.ParameterType.FLOAT, default: null },
       /** [width, height] of the canvas in CSS px; [] (default): 640 wide, the field's aspect. */
       canvas_size: { type: jspsych.ParameterType.INT, array: true, default: [] },
       /** HTML shown under the canvas. */
@@ -91,6 +109,56 @@ var jsPsychPointlight = (function (jspsych, P) {
     },
   };
 
+  const given = (v) => v !== null && v !== undefined;
+  const colourOr = (a, b, fallback) => (given(a) ? a : given(b) ? b : fallback);
+
+  /* dot_size as [value, "field" | "px"], or null. */
+  function sizeOption(size, radius) {
+    if (!given(size)) return given(radius) ? [radius, "field"] : null;
+    const m = /^\s*([-+0-9.eE]+)\s*(px)?\s*$/.exec(String(size));
+    if (!m || !(Number(m[1]) > 0)) throw new Error("pointlight: dot_size must be a number in field units or a length in pixels such as \"3px\", got " + JSON.stringify(size));
+    return [Number(m[1]), m[2] ? "px" : "field"];
+  }
+
+  /* The older discs' radius in CSS px: dot_size, else dot_radius, else 1.5 field units. */
+  const radiusPx = (size, scale) => (size === null ? 1.5 * scale : size[1] === "px" ? size[0] : size[0] * scale);
+
+  /* A CSS colour as [r, g, b], read back through the canvas (which knows every CSS colour name). */
+  function rgbOf(ctx, css, what) {
+    const seen = [];
+    for (const probe of ["#000000", "#ffffff"]) { ctx.fillStyle = probe; ctx.fillStyle = css; seen.push(String(ctx.fillStyle)); }
+    if (seen[0] !== seen[1]) throw new Error("pointlight: " + what + " is not a CSS colour: " + JSON.stringify(css));
+    const v = seen[0], hex = /^#([0-9a-f]{6})$/i.exec(v);
+    if (hex) return [0, 2, 4].map((i) => parseInt(hex[1].slice(i, i + 2), 16));
+    const rgb = /^rgba?\(([^)]*)\)$/.exec(v).slice(1)[0].split(",").map(Number);
+    return rgb.slice(0, 3);
+  }
+
+  /* The looks of the trial's stimulus with its options (null when neither asks
+   * for [appearance]: the older discs of pointlight.js, as the html backend decides). */
+  function trialLooks(trial, ctx, scale) {
+    const LK = typeof PointlightLooks !== "undefined" ? PointlightLooks : null;
+    const size = sizeOption(trial.dot_size, trial.dot_radius);
+    const wants = LK && (LK.hasAppearance(trial.stimulus) || trial.stimulus.display.monitor || given(trial.dot_shape) || given(trial.luminance) || given(trial.background_luminance));
+    if (!wants) return null;
+    if (given(trial.dot_shape) && ["disc", "gaussian", "square"].indexOf(trial.dot_shape) < 0) {
+      throw new Error("pointlight: dot_shape must be \"disc\", \"gaussian\" or \"square\", got " + JSON.stringify(trial.dot_shape));
+    }
+    const dot = colourOr(trial.dot_color, trial.dot_colour, null), bg = colourOr(trial.background_color, trial.background, null);
+    const ratio = (typeof window !== "undefined" && window.devicePixelRatio) || 1;
+    const L = LK.fromIR(trial.stimulus, {
+      shape: trial.dot_shape, size: size, defaultSize: [1.5, "field"],
+      colour: dot !== null ? rgbOf(ctx, dot, "dot_color") : null, background: bg !== null ? rgbOf(ctx, bg, "background_color") : null,
+      luminance: trial.luminance, background_luminance: trial.background_luminance,
+    }, scale * ratio);
+    const t = LK.table(L);
+    return {
+      paint: LK.painter(ctx, L, L.style_of_dot),
+      background: "rgb(" + t[0] + "," + t[1] + "," + t[2] + ")",
+      reachPx: LK.reachPx(L, scale * ratio) / ratio,
+    };
+  }
+
   class PointlightPlugin {
     static info = info;
 
@@ -119,9 +187,13 @@ var jsPsychPointlight = (function (jspsych, P) {
       }
       const ctx = P.sizeCanvas(canvas, size[0], size[1]);
       const map = P.pixelMapping(size[0], size[1], model.field);
-      const style = { background: trial.background_color, dot: trial.dot_color, radiusPx: trial.dot_radius * map.scale };
+      const look = trialLooks(trial, ctx, map.scale);
+      const style = look ? { background: look.background, radiusPx: look.reachPx }
+        : { background: colourOr(trial.background_color, trial.background, "#000000"), dot: colourOr(trial.dot_color, trial.dot_colour, "#ffffff"), radiusPx: radiusPx(sizeOption(trial.dot_size, trial.dot_radius), map.scale) };
       ctx.fillStyle = style.background;
       ctx.fillRect(0, 0, size[0], size[1]);
+      const draw = look ? (xy, shown) => look.paint(xy, shown, map, (typeof window !== "undefined" && window.devicePixelRatio) || 1)
+        : (xy, shown) => P.draw(ctx, model, map, xy, shown, style);
 
       const xy = new Float64Array(2 * model.dotCount);
       const shown = new Uint8Array(model.dotCount);
@@ -198,7 +270,7 @@ var jsPsychPointlight = (function (jspsych, P) {
         const tick = clock.tick(ms, trial.trial_ends_after_stimulus ? total - 1 : undefined);
         if (tick.isNew) {
           P.evaluateFrame(model, P.wrapFrame(tick.count, model.frameCount, true), xy, shown);
-          P.draw(ctx, model, map, xy, shown, style);
+          draw(xy, shown);
           if (box) T.drawPhotodiode(ctx, box, tick.count);
           canvas.dataset.framesShown = String(clock.shown); // for whoever watches the trial (tests)
         }
