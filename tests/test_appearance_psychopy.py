@@ -70,3 +70,52 @@ def test_psychopy_dark_dots_on_a_light_background(xdisplay):
     assert image[0, 0] == 255 and image[int(cy), int(cx)] < 40
     mass, _ = mass_and_centroid(255 - image, to_px(*CENTRES[1]), 0, 15)
     assert mass / 255 == pytest.approx(model_mass("gaussian", 3.0), rel=0.005)
+
+
+# A style a dot (the nearest appearance wins): disc, Gaussian and square, each its own colour and size.
+PER_DOT = [('{shape = "disc", size = "4px", color = "#a0a0a0"}', "disc", 4.0, 160),
+           ("", "gaussian", 3.0, 255),
+           ('{shape = "square", size = 1.25, color = "#808080"}', "square", 2.5, 128)]
+
+
+def per_dot_spec(apparatus: str = "", looks=PER_DOT) -> str:
+    text = spec('shape = "gaussian"\nsize = "3px"', apparatus, dots=[])
+    for (cx, cy), (a, *_rest) in zip(CENTRES, looks):
+        text += f"[[dot]]\ncenter = [{cx}, {cy}]\n" + (f"appearance = {a}\n" if a else "")
+    return text
+
+
+def test_psychopy_draws_each_dots_own_appearance(xdisplay):
+    image, stim = drawn(per_dot_spec())
+    assert len(stim.stims) == 3 and [s.nElements for s in stim.stims] == [1, 1, 1]
+    for (cx, cy), (_, shape, size_px, level) in zip(CENTRES, PER_DOT):
+        centre = to_px(cx, cy)
+        mass, (mx, my) = mass_and_centroid(image, centre, 0, math.ceil(4 * size_px) + 3)
+        assert mass / level == pytest.approx(model_mass(shape, size_px), rel=0.005), shape
+        assert abs(mx - centre[0]) < 0.1 and abs(my - centre[1]) < 0.1
+
+
+def test_psychopy_per_dot_luminance_through_a_lookup_table_maps_back(xdisplay):
+    monitor = ir.Monitor(LUT[0][1], LUT[-1][1], None, tuple(map(tuple, LUT)))
+    wants = (2.0, 47.0, 99.9)
+    looks = [(f'{{shape = "square", size = "3px", luminance = {w}}}',) for w in wants]
+    image, stim = drawn(per_dot_spec(monitor_lines(lut=LUT), looks).replace('size = "3px"\n[[dot]]', 'size = "3px"\nbackground_luminance = 30\n[[dot]]', 1))
+    assert stim.background_rgb255 == (monitor.grey_level(30),) * 3 and len(stim.stims) == 3
+    for (cx, cy), want in zip(CENTRES, wants):
+        x, y = to_px(cx, cy)
+        assert round(image[int(y), int(x)]) == monitor.grey_level(want)
+    assert round(image[2, 2]) == monitor.grey_level(30)
+
+
+def test_style_groups_follow_the_dot_each_slot_holds():
+    from pointlight_dsl.backends.shapes import Look, Looks
+    from pointlight_dsl.psychopy.looks import style_groups
+
+    disc, square = Look("disc", 2, "px", (255,) * 3), Look("square", 2, "px", (255,) * 3)
+    found = Looks((disc, square), (0, 1, 0), (0, 0, 0), None, None)
+    # Slot 0 holds dot 0 then dot 1 (lives that follow each other); slot 1 holds dot 2, then nothing.
+    dot_of = np.array([[0, 2], [0, 2], [1, -1], [1, -1]])
+    on = dot_of >= 0
+    (s0, cols0, on0), (s1, cols1, on1) = style_groups(found, dot_of, on)
+    assert (s0, list(cols0), on0.tolist()) == (0, [0, 1], [[True, True], [True, True], [False, False], [False, False]])
+    assert (s1, list(cols1), on1.tolist()) == (1, [0], [[False], [False], [True], [True]])

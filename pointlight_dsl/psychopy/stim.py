@@ -8,7 +8,7 @@ import numpy as np
 
 from ..ir import Display
 from ..backends.shapes import looks, uses_appearance
-from .looks import element
+from .looks import element, style_groups
 from .placement import Placement, place
 from .slots import SlotFrames, slot_frames
 
@@ -17,7 +17,7 @@ DEFAULT_DOT_SIZE_PX = 6.0
 
 
 class DotStim:
-    """Draws frame ``i`` of ``display`` in ``win`` with one `visual.ElementArrayStim`.
+    """Draws frame ``i`` of ``display`` in ``win`` with one `visual.ElementArrayStim` a dot style.
 
     Every frame is evaluated once, here, before the trial (as
     `pointlight_dsl.positions` does) and converted to the stimulus's units;
@@ -46,7 +46,10 @@ class DotStim:
     ``background_luminance`` given here) is drawn by docs/format.md §10 with a
     computed mask (see `looks`); ``background_rgb255`` is then the window
     colour it assumes (``win.color`` in "rgb255"), and ``color`` must be
-    three values 0..255.
+    three values 0..255.  An appearance on a figure or a dot (the nearest
+    wins) makes a style of its own: ``stims`` holds one ElementArrayStim a
+    style (``stim`` is the first), drawn in style order; where dots of two
+    styles overlap, the later style's is blended over the other's.
     """
 
     def __init__(
@@ -104,30 +107,38 @@ class DotStim:
             "luminance": luminance,
             "background_luminance": background_luminance,
         }
+        # (mask, size, colour, slot columns, on) of each ElementArrayStim.
+        groups = [(mask, size, color, None, self.slots.on)]
         if uses_appearance(display, overrides):
             found = looks(display, self.placement.scale_px, (diameter_px / 2, "px"), overrides)
-            if len(found.styles) > 1:
-                raise ValueError(f"DotStim draws one appearance a display; this one has {len(found.styles)} (a figure's or a dot's own)")
-            mask, side_px, color, self.background_rgb255 = element(found, self.placement.scale_px)
-            size = self.placement.pixels_to_units(np.array([side_px, side_px]), win)
+            groups = []
+            for s, cols, on in style_groups(found, self.slots.dot_of, self.slots.on):
+                mask, side_px, color, self.background_rgb255 = element(found, self.placement.scale_px, s)
+                size = self.placement.pixels_to_units(np.array([side_px, side_px]), win)
+                groups.append((mask, size, color, None if len(found.styles) == 1 else cols, on))
             color_space = "rgb255"
-        first = 0 if frames else None
-        self.stim = visual.ElementArrayStim(
-            win,
-            units=self.placement.units,
-            nElements=n,
-            elementTex=None,
-            elementMask=mask,
-            sizes=size,
-            colors=color,
-            colorSpace=color_space,
-            xys=self._xys[0] if frames else np.zeros((n, 2)),
-            opacities=self.slots.on[0].astype(np.float64) if frames else np.zeros(n),
-            autoLog=False,
-            **stim_options,
-        )
-        self._frame = first
-        self._shown_on = 0 if frames else None  # the frame whose opacities the stim holds
+        self._groups = []  # (stim, xys (frames, k, 2), on (frames, k))
+        for mask, size, color, cols, on in groups:
+            xys = self._xys if cols is None else self._xys[:, cols]
+            stim = visual.ElementArrayStim(
+                win,
+                units=self.placement.units,
+                nElements=on.shape[1],
+                elementTex=None,
+                elementMask=mask,
+                sizes=size,
+                colors=color,
+                colorSpace=color_space,
+                xys=xys[0] if frames else np.zeros((on.shape[1], 2)),
+                opacities=on[0].astype(np.float64) if frames else np.zeros(on.shape[1]),
+                autoLog=False,
+                **stim_options,
+            )
+            self._groups.append((stim, xys, on))
+        self.stims = [g[0] for g in self._groups]
+        self.stim = self.stims[0]
+        self._frame = 0 if frames else None
+        self._shown_on = [0 if frames else None] * len(self._groups)  # the frame whose opacities each stim holds
 
     @property
     def frame_count(self) -> int:
@@ -146,17 +157,19 @@ class DotStim:
         if i == self._frame:
             return
         # Straight into the attributes' setters, without PsychoPy's logging.
-        self.stim.setXYs(self._xys[i], log=False)
-        if not np.array_equal(self.slots.on[i], self.slots.on[self._shown_on]):
-            self.stim.setOpacities(self.slots.on[i].astype(np.float64), log=False)
-        self._shown_on = i
+        for g, (stim, xys, on) in enumerate(self._groups):
+            stim.setXYs(xys[i], log=False)
+            if not np.array_equal(on[i], on[self._shown_on[g]]):
+                stim.setOpacities(on[i].astype(np.float64), log=False)
+            self._shown_on[g] = i
         self._frame = i
 
     def draw(self, i: int | None = None) -> None:
         """Draw frame ``i`` (or the current frame) into the back buffer."""
         if i is not None:
             self.set_frame(i)
-        self.stim.draw()
+        for stim in self.stims:
+            stim.draw()
 
     def pixels(self, i: int) -> np.ndarray:
         """Window pixels (origin at the centre, y up) of frame ``i``'s dots, NaN where hidden: (dots, 2)."""
