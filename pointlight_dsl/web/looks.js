@@ -1,6 +1,7 @@
 /* looks.js: dots drawn by the rule of docs/format.md §10, the same arithmetic as
- * backends/shapes.py (float64 throughout), so that a canvas frame and a lossless
- * mp4 frame of the same display agree to the grey level.
+ * backends/shapes.py (float64 throughout; the Gaussian's exps by a recurrence,
+ * good to 1e-12), so that a canvas frame and a lossless mp4 frame of the
+ * same display agree to the grey level.
  *
  * w is the disc's or square's exact pixel coverage (closed form) or the
  * Gaussian at the pixel's centre, exp(-x^2/2s^2) * exp(-y^2/2s^2), cut at 4
@@ -94,8 +95,17 @@
       }
       const ex_ = ex, ey_ = ey, xx_ = xx, yy_ = yy;
       let r = 2 * nRuns;
-      for (let j = 0; j < kc; j++) { const d = ((c0 + j) - cx) + 0.5; xx_[j] = d * d; ex_[j] = Math.exp(-(d * d) / two); }
-      for (let j = 0; j < r1 - r0; j++) { const d = ((r0 + j) - cy) + 0.5; yy_[j] = d * d; ey_[j] = Math.exp(-(d * d) / two); }
+      // exp(-(d + 1)^2 / 2s^2) = exp(-d^2 / 2s^2) * exp(-(2d + 1) / 2s^2), and that factor
+      // shrinks by exp(-1/s^2) a step: four exps a dot, not one a column and a row.  The
+      // products drift from Math.exp by under 1e-13 relative at a sigma of a few px (2e-12
+      // at 32 px): w moves to another 1/steps step, a pixel one grey level, about once in
+      // 1e9 pixels (none in 2.6 million tried).
+      // The squares for the cut stay exact, as shapes.py computes them.
+      const c = Math.exp(-2 / two);
+      let d = (c0 - cx) + 0.5, e = Math.exp(-(d * d) / two), f = Math.exp(-(2 * d + 1) / two);
+      for (let j = 0; j < kc; j++) { d = ((c0 + j) - cx) + 0.5; xx_[j] = d * d; ex_[j] = e; e *= f; f *= c; }
+      d = (r0 - cy) + 0.5; e = Math.exp(-(d * d) / two); f = Math.exp(-(2 * d + 1) / two);
+      for (let j = 0; j < r1 - r0; j++) { d = ((r0 + j) - cy) + 0.5; yy_[j] = d * d; ey_[j] = e; e *= f; f *= c; }
       for (let row = r0; row < r1; row++) {
         // steps is a power of two (4096): scaling the row's factor first changes no bit of (ex * ey) * steps.
         const ddy = yy_[row - r0], eys = ey_[row - r0] * steps, base = row * W + c0;
