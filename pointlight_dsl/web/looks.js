@@ -69,6 +69,7 @@
     const bg = lut[0];
     const span = (steps + 1) * n; // keys are q * n + s < span
     let W = 0, H = 0, img = null, out = null, acc = null, stamp = 0;
+    let bx0 = 0, bx1 = 0, by0 = 0, by1 = 0; // the box of the dots drawn so far this frame
     // Runs [start, end) of flat pixel indices written this frame and the last: the last frame's go back to the background.
     let runs = new Int32Array(1 << 14), nRuns = 0, undo = new Int32Array(1 << 14), nUndo = 0;
     let ex = new Float64Array(64), ey = new Float64Array(64), xx = new Float64Array(64), yy = new Float64Array(64);
@@ -78,6 +79,7 @@
       out = new Uint32Array(img.data.buffer);
       out.fill(bg);
       acc = new Int32Array(W * H);
+      bx0 = 0; bx1 = W; by0 = 0; by1 = H; // a new image: all of it the first time
       nRuns = nUndo = 0;
       stamp = 0;
     }
@@ -157,17 +159,24 @@
       const c0 = Math.max(x0, 0), c1 = Math.min(x0 + k, W), r0 = Math.max(y0, 0), r1 = Math.min(y0 + k, H);
       if (c0 >= c1 || r0 >= r1) return;
       const runs = room(r1 - r0);
+      if (c0 < bx0) bx0 = c0;
+      if (c1 > bx1) bx1 = c1;
+      if (r0 < by0) by0 = r0;
+      if (r1 > by1) by1 = r1;
       if (gaussian) gauss(s, size, cx, cy, c0, c1, r0, r1, acc, out, stamp, runs);
       else area(s, st.shape === "disc", size, cx, cy, c0, c1, r0, r1, acc, out, stamp, runs);
     }
     return function draw(xy, shown, map, ratio) {
       const w = ctx.canvas.width, h = ctx.canvas.height;
       if (w !== W || h !== H) size(w, h);
-      // Undo the previous frame: its boxes back to the background.
+      // Undo the previous frame: its runs back to the background.
       for (let r = 0; r < 2 * nUndo; r += 2) {
         for (let i = undo[r], e = undo[r + 1]; i < e; i++) out[i] = bg;
       }
       nRuns = 0;
+      // The box that holds this frame's dots and the last's: all that putImageData must copy.
+      const lx0 = bx0, lx1 = bx1, ly0 = by0, ly1 = by1;
+      bx0 = W; bx1 = 0; by0 = H; by1 = 0;
       // acc holds stamp + key: a pixel's key from an earlier frame is below this frame's stamp, so acc needs no clearing.
       stamp += span;
       if (stamp > 0x3fffffff - span) { acc.fill(0); stamp = span; }
@@ -179,7 +188,8 @@
         dot(styleOfDot ? styleOfDot[k] : 0, cx, cy, scale);
       }
       const t = undo; undo = runs; runs = t; nUndo = nRuns;
-      ctx.putImageData(img, 0, 0);
+      const x0 = Math.min(bx0, lx0), x1 = Math.max(bx1, lx1), y0 = Math.min(by0, ly0), y1 = Math.max(by1, ly1);
+      if (x0 < x1 && y0 < y1) ctx.putImageData(img, 0, 0, x0, y0, x1 - x0, y1 - y0);
     };
   }
 
