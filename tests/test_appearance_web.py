@@ -105,6 +105,9 @@ def test_html_frames_in_sequence_equal_lossless_mp4_with_overlaps_and_styles(tmp
                   f"x = [[1, {4 + i % 4}.5, {30 * i}]]", f"y = [[1, 3.25, {45 * i}]]"]
         if looks[i % 3]:
             lines.append(f"appearance = {looks[i % 3]}")
+    # Two that cross each other, of two styles: the larger w wins pixel by pixel.
+    lines += ["[[dot]]", "center = [150, 150]", "x = [[1, 4, 0]]", "[[dot]]", "center = [152.5, 150.75]", "x = [[1, 4, 180]]",
+              f"appearance = {looks[0]}"]
     text = "\n".join(lines) + "\n"
     path = tmp_path / "moving.toml"
     path.write_text(text)
