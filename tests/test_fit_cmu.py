@@ -92,16 +92,8 @@ def test_auto_window_lies_inside_the_walking_part(walk):
     assert "longest run of alike cycles" in report["window_why"]
 
 
-def test_stride_found_without_period_agrees_with_the_autocorrelation(walk, request):
+def test_stride_found_without_period_agrees_with_the_autocorrelation(walk):
     path, rec, report, _ = walk
-    if path.stem == "cmu-131_02":
-        # Measured: frames 440:876 (four cycles, the left and right markers'
-        # periods 110.1 and 111.0), pldc 110.53 frames, the autocorrelation
-        # 112.82 (-2.0%).  Over windows of this uneven walk the estimators
-        # scatter by 2-3% (least squares, this autocorrelation, the tracked
-        # cycles), its cycles run from 91 to 142 frames and its speed from
-        # 2.6 to 6.1 units/s.  Left failing in sight rather than tuned away.
-        request.applymarker(pytest.mark.xfail(reason="irregular start-walk-stop trial: within 2.1%, not 2%", strict=False))
     a, b = report["window"]
     independent = acf_stride(rec.xyz[a:b], rec.rate_hz)
     print(f"\n{path.name}: frames {a}:{b}, pldc {report['period_frames']:.2f} frames, autocorrelation {independent:.2f}")

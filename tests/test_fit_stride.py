@@ -107,6 +107,37 @@ def test_walker_with_a_speed_ramp(pldc, tmp_path, cycles):
     assert warped["rms_field"] < (0.75 if cycles >= 3 else 0.8) * report["rms_field"]
 
 
+def _phase_of_cycles(durations: list[float]) -> np.ndarray:
+    """Phase (cycles) per frame of a walk whose cycles last ``durations`` frames
+    each, the pace constant within a cycle; the first and last durations are
+    halves of a cycle at the recording's ends."""
+    knots = np.cumsum([0.0, durations[0] / 2, *durations[1:-1], durations[-1] / 2])
+    phase = np.concatenate([[0.0], 0.5 + np.arange(len(durations) - 1), [len(durations) - 1.0]])
+    return np.interp(np.arange(int(knots[-1]) + 1), knots, phase)
+
+
+@pytest.mark.parametrize("durations", [[60, 48, 72, 66, 54, 60], [70, 50, 52, 75, 70, 60]])
+def test_an_uneven_walks_period_is_its_mean_stride(pldc, tmp_path, durations):
+    """Cycles far apart in length (spread over 15%): the period is the mean of
+    the whole cycles, within 0.5% of the truth between the first and the last
+    start found, and nearer to it than one period's least-squares optimum,
+    which is reported beside it."""
+    display = _walker()
+    t = _phase_of_cycles(durations)
+    xy = positions_at(display, t) + np.random.default_rng(0).normal(0.0, 0.5, (len(t), len(display.dots), 2))
+    csv = _write_csv(tmp_path / "uneven.csv", display, xy)
+    report, r, _ = _fit(pldc, tmp_path, csv)
+    pace = report["pace"]
+    assert pace["spread"] > F.PERIOD_SPREAD
+    starts = np.array(pace["cycle_starts_frames"])
+    at = np.interp(starts[[0, -1]], np.arange(len(t)), t)
+    truth = (starts[-1] - starts[0]) / (at[1] - at[0])
+    assert report["period_frames"] == pytest.approx(truth, rel=0.005)
+    least_squares = report["least_squares_period_frames"]
+    assert abs(report["period_frames"] - truth) < abs(least_squares - truth)
+    assert "the mean of the window's uneven whole cycles" in (tmp_path / "fit.toml").read_text()
+
+
 def test_two_exact_cycles_of_the_library_walker(pldc, tmp_path):
     """The library's own walker-side.toml, compiled to CSV (two exact cycles, 120 frames)."""
     csv = tmp_path / "side.csv"

@@ -241,7 +241,7 @@ def fit_recording(rec, first: int, end: int, args, field) -> dict:
             Diagnostic(f"marker '{empty[0]}' has {int(counts[rec.markers.index(empty[0])])} valid samples in frames {first}:{end}: too few to fit", file=rec.source, hint="leave it out with --markers")
         )
     k_search = args.harmonics or basis.DEFAULT_HARMONICS
-    found = None
+    found, least_squares = None, None
     if args.period:
         period = float(args.period)
     else:
@@ -254,6 +254,10 @@ def fit_recording(rec, first: int, end: int, args, field) -> dict:
                 Diagnostic(f"cannot find a period in frames {first}:{end} ({frames} frames): {e}", file=rec.source, hint="give it with --period FRAMES")
             ) from None
         period = found.period_frames
+        # An uneven walk's stride is its whole cycles' mean (`pace.mean_stride`).
+        stride = pace.mean_stride(search_columns(xyz), period, max(1, min(k_search, basis.DEFAULT_HARMONICS, solve.nyquist_harmonics(period))))
+        if stride is not None and found.min_period_frames <= stride <= found.max_period_frames:
+            least_squares, period = period, stride
     top = solve.nyquist_harmonics(period)
     if args.harmonics is not None and args.harmonics > top:
         raise SpecError(Diagnostic(f"--harmonics {args.harmonics}: harmonics of a period of {period:g} frames pass the Nyquist limit beyond {top}", file=rec.source))
@@ -331,7 +335,7 @@ def fit_recording(rec, first: int, end: int, args, field) -> dict:
         field_xyz=field_xyz, model_fit=model_fit,
         name=args.name or S.display_name(rec.source), axes=axes, offset=offset,
         cycles=cycles, warp=pace.warp_size(phase, period), mean_period=(frames - 1) / max(phase[-1] - phase[0], 1e-12), warped=bool(args.warp), in_place=bool(args.in_place),
-        raw_share=raw_share, window_why=None,
+        raw_share=raw_share, window_why=None, least_squares_period=least_squares,
     )  # fmt: skip
 
 

@@ -273,3 +273,33 @@ def trim_still(y: np.ndarray, first: int, end: int, period_frames: float) -> tup
         b -= 1
     # move[i] compares frames i and i + lag: the last moving frame is b - 1 + lag.
     return first + a, min(end, first + b + lag)
+
+
+UNEVEN = PERIOD_SPREAD  # whole cycles whose spread passes this are an uneven walk: its period is their mean
+
+
+def mean_stride(y: np.ndarray, period_frames: float, harmonics: int, rounds: int = 3) -> float | None:
+    """On an uneven walk, the mean duration of its whole cycles; None on an even one.
+
+    One fixed period's least-squares optimum fits a straight phase line
+    through cycles that do not lie on one; the cycles at the window's ends
+    weigh most in its slope, so it is not the mean cycle.  The stride a
+    display should show is how long the walk took per cycle: the whole
+    cycles tracked (`track`) from the first start to the last, over their
+    number.  Tracked again from that mean until it moves by less than a
+    thousandth (the template's period steers the tracking a little).
+    None with fewer than two whole cycles or a spread within UNEVEN: there
+    the least-squares period, which uses every frame, is the better one.
+    """
+    p = float(period_frames)
+    found = None
+    for _ in range(rounds):
+        cycles, _ = track(y, p, harmonics)
+        if len(cycles.periods) < 2 or cycles.spread <= UNEVEN:
+            return found
+        mean = float((cycles.starts[-1] - cycles.starts[0]) / len(cycles.periods))
+        found, moved = mean, abs(mean - p)
+        p = mean
+        if moved <= 1e-3 * p:
+            break
+    return found

@@ -90,6 +90,8 @@ def comments(r: dict) -> list[str]:
     rec, rms = r["rec"], _overall(r)
     p, rate = r["period"], rec.rate_hz
     how = "found from the data" if r["found"] else "given (--period)"
+    if r.get("least_squares_period") is not None:
+        how += f" (the mean of the window's uneven whole cycles; one period's least squares: {r['least_squares_period']:.6g})"
     k = f"K = {r['k']}" if r["tolerance"] is None else f"per axis the smallest K <= {r['k']} whose RMS error, in field units, is at most {r['tolerance']:g} (used {int(r['fit'].harmonics.min())}..{int(r['fit'].harmonics.max())})"
     lines = [
         f"Fitted by pldc fit {__version__}: mean + drift + harmonics of one period, least squares"
@@ -124,6 +126,9 @@ def report(r: dict) -> dict:
         "period_frames": r["period"],
         "period_s": r["period"] / rec.rate_hz,
         "period_found": r["found"] is not None,
+        # An uneven walk's period is its whole cycles' mean; this is the
+        # least-squares optimum it replaced (None when it did not).
+        "least_squares_period_frames": r.get("least_squares_period"),
         "explained": r["fit"].explained,
         "periodic": r["fit"].explained >= solve.PERIODIC_EXPLAINED,
         "harmonics": r["k"],
@@ -183,7 +188,8 @@ def warn(r: dict) -> None:
     if found is not None and found.close:
         others = " or ".join(f"--period {c.period_frames:.6g}" for c in found.close)
         msg = f"frames {r['first']}:{r['end']}: other periods explain it about as well as {found.period_frames:.6g} frames (held-out error within {100 * CLOSE:g}%)"
-        print(str(Diagnostic(msg, file=source, hint=f"--period {found.period_frames:.6g} is the one chosen; try {others}", severity="warning")), file=sys.stderr)
+        chosen = f"--period {r['period']:.6g} is the one chosen" + (" (the mean of the uneven cycles)" if r.get("least_squares_period") is not None else "")
+        print(str(Diagnostic(msg, file=source, hint=f"{chosen}; try {others}", severity="warning")), file=sys.stderr)
     if r["raw_share"] < 0:
         msg = f"frames {r['first']}:{r['end']}: the fit does worse than its trend alone; the share explained is reported as 0"
         print(str(Diagnostic(msg, file=source, hint="give another window or --period", severity="warning")), file=sys.stderr)
