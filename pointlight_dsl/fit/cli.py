@@ -241,7 +241,7 @@ def fit_recording(rec, first: int, end: int, args, field) -> dict:
             Diagnostic(f"marker '{empty[0]}' has {int(counts[rec.markers.index(empty[0])])} valid samples in frames {first}:{end}: too few to fit", file=rec.source, hint="leave it out with --markers")
         )
     k_search = args.harmonics or basis.DEFAULT_HARMONICS
-    found, least_squares = None, None
+    found, least_squares, tracked = None, None, None
     if args.period:
         period = float(args.period)
     else:
@@ -255,9 +255,14 @@ def fit_recording(rec, first: int, end: int, args, field) -> dict:
             ) from None
         period = found.period_frames
         # An uneven walk's stride is its whole cycles' mean (`pace.mean_stride`).
-        stride = pace.mean_stride(search_columns(xyz), period, max(1, min(k_search, basis.DEFAULT_HARMONICS, solve.nyquist_harmonics(period))))
-        if stride is not None and found.min_period_frames <= stride <= found.max_period_frames:
-            least_squares, period = period, stride
+        k_track = max(1, min(k_search, basis.DEFAULT_HARMONICS, solve.nyquist_harmonics(period)))
+        stride, cycles, phase = pace.mean_stride(search_columns(xyz), period, k_track)
+        tracked = (k_track, cycles, phase)
+        if stride is not None:
+            if found.min_period_frames <= stride <= found.max_period_frames:
+                least_squares, period = period, stride
+            else:
+                tracked = None
     top = solve.nyquist_harmonics(period)
     if args.harmonics is not None and args.harmonics > top:
         raise SpecError(Diagnostic(f"--harmonics {args.harmonics}: harmonics of a period of {period:g} frames pass the Nyquist limit beyond {top}", file=rec.source))
@@ -287,7 +292,12 @@ def fit_recording(rec, first: int, end: int, args, field) -> dict:
     cols = field_xyz.reshape(frames, -1)
     # Each cycle's start, tracked from the data: the per-cycle periods, and
     # the warped time base that --warp fits on (starting where the window does).
-    cycles, phase = pace.track(search_columns(xyz), period, max(1, min(k, basis.DEFAULT_HARMONICS)))
+    # (Tracked already, with these harmonics, when the period was found.)
+    k_track = max(1, min(k, basis.DEFAULT_HARMONICS))
+    if tracked is not None and tracked[0] == k_track:
+        cycles, phase = tracked[1:]
+    else:
+        cycles, phase = pace.track(search_columns(xyz), period, k_track)
     t = basis.times(frames, period) if not args.warp else phase - phase[0]
     common = None
     if dims == 3:

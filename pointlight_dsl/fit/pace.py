@@ -278,28 +278,30 @@ def trim_still(y: np.ndarray, first: int, end: int, period_frames: float) -> tup
 UNEVEN = PERIOD_SPREAD  # whole cycles whose spread passes this are an uneven walk: its period is their mean
 
 
-def mean_stride(y: np.ndarray, period_frames: float, harmonics: int, rounds: int = 3) -> float | None:
-    """On an uneven walk, the mean duration of its whole cycles; None on an even one.
+def mean_stride(y: np.ndarray, period_frames: float, harmonics: int, rounds: int = 3) -> tuple[float | None, Cycles, np.ndarray]:
+    """On an uneven walk, the mean duration of its whole cycles; None on an even
+    one.  With the cycles and phase (`track`) that mean is of: on an even
+    walk, tracked at ``period_frames``.
 
     One fixed period's least-squares optimum fits a straight phase line
     through cycles that do not lie on one; the cycles at the window's ends
     weigh most in its slope, so it is not the mean cycle.  The stride a
     display should show is how long the walk took per cycle: the whole
-    cycles tracked (`track`) from the first start to the last, over their
-    number.  Tracked again from that mean until it moves by less than a
-    thousandth (the template's period steers the tracking a little).
-    None with fewer than two whole cycles or a spread within UNEVEN: there
-    the least-squares period, which uses every frame, is the better one.
+    cycles tracked from the first start to the last, over their number.
+    Uneven: two whole cycles or more, tracked at ``period_frames``, whose
+    spread passes UNEVEN; there the least-squares period, which uses every
+    frame, is kept otherwise.  The template's period steers the tracking a
+    little, so the cycles are tracked again at their mean until it moves by
+    less than a thousandth (at most ``rounds`` trackings).
     """
     p = float(period_frames)
-    found = None
-    for _ in range(rounds):
-        cycles, _ = track(y, p, harmonics)
-        if len(cycles.periods) < 2 or cycles.spread <= UNEVEN:
-            return found
+    cycles, phase = track(y, p, harmonics)
+    if len(cycles.periods) < 2 or cycles.spread <= UNEVEN:
+        return None, cycles, phase
+    for _ in range(rounds - 1):
         mean = float((cycles.starts[-1] - cycles.starts[0]) / len(cycles.periods))
-        found, moved = mean, abs(mean - p)
-        p = mean
-        if moved <= 1e-3 * p:
+        if abs(mean - p) <= 1e-3 * p:
             break
-    return found
+        p = mean
+        cycles, phase = track(y, p, harmonics)
+    return float((cycles.starts[-1] - cycles.starts[0]) / len(cycles.periods)), cycles, phase
