@@ -273,3 +273,35 @@ def trim_still(y: np.ndarray, first: int, end: int, period_frames: float) -> tup
         b -= 1
     # move[i] compares frames i and i + lag: the last moving frame is b - 1 + lag.
     return first + a, min(end, first + b + lag)
+
+
+UNEVEN = PERIOD_SPREAD  # whole cycles whose spread passes this are an uneven walk: its period is their mean
+
+
+def mean_stride(y: np.ndarray, period_frames: float, harmonics: int, rounds: int = 3) -> tuple[float | None, Cycles, np.ndarray]:
+    """On an uneven walk, the mean duration of its whole cycles; None on an even
+    one.  With the cycles and phase (`track`) that mean is of: on an even
+    walk, tracked at ``period_frames``.
+
+    One fixed period's least-squares optimum fits a straight phase line
+    through cycles that do not lie on one; the cycles at the window's ends
+    weigh most in its slope, so it is not the mean cycle.  The stride a
+    display should show is how long the walk took per cycle: the whole
+    cycles tracked from the first start to the last, over their number.
+    Uneven: two whole cycles or more, tracked at ``period_frames``, whose
+    spread passes UNEVEN; there the least-squares period, which uses every
+    frame, is kept otherwise.  The template's period steers the tracking a
+    little, so the cycles are tracked again at their mean until it moves by
+    less than a thousandth (at most ``rounds`` trackings).
+    """
+    p = float(period_frames)
+    cycles, phase = track(y, p, harmonics)
+    if len(cycles.periods) < 2 or cycles.spread <= UNEVEN:
+        return None, cycles, phase
+    for _ in range(rounds - 1):
+        mean = float((cycles.starts[-1] - cycles.starts[0]) / len(cycles.periods))
+        if abs(mean - p) <= 1e-3 * p:
+            break
+        p = mean
+        cycles, phase = track(y, p, harmonics)
+    return float((cycles.starts[-1] - cycles.starts[0]) / len(cycles.periods)), cycles, phase
