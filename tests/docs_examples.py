@@ -289,7 +289,7 @@ def top_keys(block: Block) -> dict | None:
     return None
 
 
-SPEC_KEYS = {"$schema", "pointlight", "display", "dot", "figure", "apparatus"}
+SPEC_KEYS = {"$schema", "pointlight", "display", "dot", "figure", "apparatus", "appearance"}
 
 
 def is_spec_part(document: dict) -> bool:
