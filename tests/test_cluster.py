@@ -170,6 +170,28 @@ def test_an_unreachable_scheduler_is_exit_2_naming_it(tmp_path, library, capsys)
     assert not (tmp_path / "o").exists()
 
 
+def test_a_local_cluster_wants_no_fixed_port(tmp_path, library, pldc):
+    # Another cluster (a colleague's, another build's) holding the dashboard's
+    # port 8787 is no business of a build: it neither warns nor fails.
+    import socket
+    import warnings
+
+    blocker = socket.socket()
+    try:
+        blocker.bind(("0.0.0.0", 8787))
+        blocker.listen()
+    except OSError:
+        pass  # held already, which is the case in question
+    try:
+        with warnings.catch_warnings(record=True) as seen:
+            warnings.simplefilter("always")
+            r = pldc("build", library / "shum-1981", "--out", tmp_path / "o", "--backend", "csv", "--dask", "local:1")
+    finally:
+        blocker.close()
+    assert r.code == 0 and "8787" not in r.err and "Port" not in r.err, r.err
+    assert not [w for w in seen if "8787" in str(w.message)]
+
+
 def test_bad_dask_addresses_and_options(tmp_path, library, pldc):
     r = pldc("build", library, "--out", tmp_path / "o", "--dask", "local:2", "-j", "2")
     assert r.code == 2 and "-j and --dask" in r.err

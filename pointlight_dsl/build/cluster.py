@@ -79,6 +79,11 @@ class DaskExecutor(Executor):
                         threads_per_worker=1,
                         dashboard_address=None,
                         silence_logs=logging.ERROR,
+                        # No dashboard, and the scheduler's HTTP server (which
+                        # starts without one) on a free port of this machine
+                        # only: by default it wants 8787 and warns when another
+                        # cluster holds it.
+                        scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"},
                     )
                 self.client = distributed.Client(self._cluster, timeout=CONNECT_TIMEOUT_S)
             else:
