@@ -212,7 +212,8 @@ from distributed import LocalCluster
 class SLURMCluster(LocalCluster):
     def __init__(self, queue=None, account=None, cores=1, processes=1, memory=None, walltime=None,
                  job_extra_directives=(), python=None, **kwargs):
-        super().__init__(n_workers=0, threads_per_worker=cores, processes=True, dashboard_address=None, **kwargs)
+        super().__init__(n_workers=0, threads_per_worker=cores, processes=True, dashboard_address=None,
+                         scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"}, **kwargs)
 
     def scale(self, jobs=0, **kwargs):
         return super().scale(min(jobs, 2))  # two worker processes here, not 32 SLURM jobs
