@@ -100,12 +100,12 @@ def _compile_document(
         )
     plain = walk.plain_dots(doc, file, _motion_tables, _expand)
     if plain is not None:  # valid, and plain dots only: checked in one walk
-        (motions, axes), spec_dots, spec_figures, figure_motions, models = plain, doc["dot"], [], {}, {}
+        (motions, axes, keyed), spec_dots, spec_figures, figure_motions, models = plain, doc["dot"], [], {}, {}
     else:
         doc, spec_dots, spec_figures, motions, figure_motions, models = _checked(doc, file)
-        axes = {}
+        axes, keyed = {}, None
     meta = doc["display"]
-    return _compiled(doc, file, max_samples, spec_dots, spec_figures, motions, axes, figure_motions, models, meta, plain is not None)
+    return _compiled(doc, file, max_samples, spec_dots, spec_figures, motions, axes, figure_motions, models, meta, keyed)
 
 
 def _checked(doc: dict[str, Any], file: str | None) -> tuple:
@@ -161,7 +161,7 @@ def _checked(doc: dict[str, Any], file: str | None) -> tuple:
     return doc, spec_dots, spec_figures, motions, figure_motions, models
 
 
-def _compiled(doc, file, max_samples, spec_dots, spec_figures, motions, axes, figure_motions, models, meta, plain=False) -> tuple[ir.Display, list[Diagnostic]]:
+def _compiled(doc, file, max_samples, spec_dots, spec_figures, motions, axes, figure_motions, models, meta, keyed=None) -> tuple[ir.Display, list[Diagnostic]]:
     errors: list[Diagnostic] = []
     field = tuple(float(v) for v in meta.get("field", (320, 240)))
     appearance, dot_looks, figure_looks, monitor, errors = looks.appearance_of(doc, field, file)
@@ -179,9 +179,9 @@ def _compiled(doc, file, max_samples, spec_dots, spec_figures, motions, axes, fi
     # Dots and figures share one namespace.
     dots, names, groups = [], {}, []
     block = None
-    if plain and not spec_figures:  # checked in one walk: the dots are born as columns, already normal
+    if keyed is not None and not spec_figures:  # checked in one walk: the dots are born as columns, already normal
         try:
-            block = walk.plain_block(spec_dots, axes, lambda i: _axes(spec_dots[i], motions[i], file), field, n_frames)
+            block = walk.plain_block(spec_dots, axes, lambda i: _axes(spec_dots[i], motions[i], file), field, n_frames, keyed)
         except (SpecError, ArithmeticError, ValueError, TypeError):
             block = None  # the dot by dot path below reports it at its place
     if block is not None:

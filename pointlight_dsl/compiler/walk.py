@@ -16,11 +16,12 @@ from __future__ import annotations
 import json
 import math
 from itertools import chain, repeat
+from operator import itemgetter, lt
 from typing import Any
 
 from ..diagnostics import SpecError
 from ..spec.apparatus import resolve_lengths
-from ..spec.fastcheck import dots_are_valid
+from ..spec.fastcheck import dots_are_valid, key_columns
 from ..spec.limits import MAX_MACRO_CALLS
 from ..spec.parser import _may_overflow_an_angle, validate
 from ..spec.schema import MAX_ITEMS
@@ -39,37 +40,41 @@ def document_text(doc: Any) -> str | None:
 _PLAIN_KEYS = frozenset(("name", "center", "motion", "visible", "drift"))
 
 
-def _text_of(doc: dict[str, Any], dots: list) -> str | None:
+def _text_of(doc: dict[str, Any], columns: dict[str, list]) -> str | None:
     """What `document_text` shows of a document of valid dots for the checks
     below, sparing the dots' names (which hold no number, angle or length)
-    and their centres and drifts (numbers, checked finite here); None: not finite."""
-    keys = set().union(*dots)
-    if not keys <= _PLAIN_KEYS:
+    and their centres and drifts (numbers, checked finite here); None: not
+    finite.  ``columns``: the dots' `key_columns`."""
+    if not columns.keys() <= _PLAIN_KEYS:
         return document_text(doc)
-    numbers = [x for key in ("center", "drift") if key in keys for d in dots if key in d for x in d[key]]
+    numbers = chain.from_iterable(chain.from_iterable(columns.get(key, ()) for key in ("center", "drift")))
     try:
         if not math.isfinite(sum(numbers)):  # an infinity or NaN among them makes the sum one
             return None
     except OverflowError:  # an integer too large for a float
         return None
-    return document_text({**{k: v for k, v in doc.items() if k != "dot"}, "dot": [d["motion"] for d in dots if "motion" in d]})
+    return document_text({**{k: v for k, v in doc.items() if k != "dot"}, "dot": columns.get("motion", [])})
 
 
-def plain_dots(doc: dict[str, Any], file: str | None, motion_tables, expand) -> tuple[dict[int, list], dict[int, tuple]] | None:
+def plain_dots(doc: dict[str, Any], file: str | None, motion_tables, expand) -> tuple[dict[int, list], dict[int, tuple], tuple] | None:
     """Each top-level dot's motion tables (as ``motion_tables`` gives them),
-    and the x and y components of each dot that is one motion string and
-    nothing else (``expand`` of its call, done once a distinct string), if
-    the whole document is valid and made of plain dots; None: check it the
-    long way."""
+    the x and y components of each dot that is one motion string and
+    nothing else (``expand`` of its call, done once a distinct string), and
+    the dots' `key_columns` (for `plain_block`), if the whole document is
+    valid and made of plain dots; None: check it the long way."""
     dots = doc.get("dot")
     if "figure" in doc or not isinstance(dots, list) or not 0 < len(dots) <= MAX_ITEMS:
         return None
     meta = doc.get("display")
     if not isinstance(meta, dict) or "manipulations" in meta:
         return None
-    if not dots_are_valid(dots):
+    if set(map(type, dots)) != {dict}:
         return None
-    text = _text_of(doc, dots)
+    # Each key's values gathered once, for every check below and for the block.
+    columns, full = key_columns(dots)
+    if not dots_are_valid(dots, columns):
+        return None
+    text = _text_of(doc, columns)
     # NaN and infinities, an angle that overflows, a length in degrees
     # ("2deg" becomes field units by [apparatus]): the long way does them.
     if text is None or "NaN" in text or "Infinity" in text or _may_overflow_an_angle(text):
@@ -81,10 +86,10 @@ def plain_dots(doc: dict[str, Any], file: str | None, motion_tables, expand) -> 
     # Everything but the dots against the schema, with the first dot standing in.
     if validate({**doc, "dot": dots[:1]}, file):
         return None
-    names = [d["name"] if "name" in d else f"dot{i + 1}" for i, d in enumerate(dots)]
+    names = columns["name"] if "name" in full else [d["name"] if "name" in d else f"dot{i + 1}" for i, d in enumerate(dots)]
     if len(set(names)) != len(names):
         return None
-    given = [d.get("motion", []) for d in dots]
+    given = columns["motion"] if "motion" in full else [d.get("motion", []) for d in dots]
     strings = set(map(type, given)) == {str}
     if strings:
         calls = sum(map(str.count, given, repeat("(")))
@@ -92,9 +97,10 @@ def plain_dots(doc: dict[str, Any], file: str | None, motion_tables, expand) -> 
         calls = sum(m.count("(") if type(m) is str else sum(item.count("(") if isinstance(item, str) else 1 for item in (m if isinstance(m, list) else [m])) for m in given)
     if calls > MAX_MACRO_CALLS:
         return None
-    visible = [d["visible"] for d in dots if "visible" in d]
+    visible = columns.get("visible", [])
     if set(map(len, visible)) <= {1}:
-        if not all(v[0][1] > v[0][0] for v in visible):
+        only = list(map(itemgetter(0), visible))  # each dot's one window (the schema has seen pairs)
+        if not all(map(lt, map(itemgetter(0), only), map(itemgetter(1), only))):
             return None
     elif not all(map(_windows_ok, visible)):
         return None
@@ -102,7 +108,7 @@ def plain_dots(doc: dict[str, Any], file: str | None, motion_tables, expand) -> 
     axes: dict[int, tuple] = {}
     # Thousands of dots often share a handful of motion strings.
     shared: dict[str, tuple[list, tuple | None]] = {}
-    if strings and not {"x", "y", "phase"} & set().union(*dots):
+    if strings and not {"x", "y", "phase"} & columns.keys():
         # Each dot is one motion string and nothing else: each distinct string read and expanded once.
         first: dict[str, int] = {}
         for i, motion in enumerate(given):
@@ -117,7 +123,7 @@ def plain_dots(doc: dict[str, Any], file: str | None, motion_tables, expand) -> 
                 return None  # an angle out of range: reported at its own dot by the long way
         else:
             read = [shared[m] for m in given]
-            return dict(enumerate(r[0] for r in read)), dict(enumerate(r[1] for r in read))
+            return dict(enumerate(r[0] for r in read)), dict(enumerate(r[1] for r in read)), (columns, full)
         shared.clear()
     for i, (dot, motion) in enumerate(zip(dots, given)):
         alone = type(motion) is str and "x" not in dot and "y" not in dot and "phase" not in dot
@@ -135,7 +141,7 @@ def plain_dots(doc: dict[str, Any], file: str | None, motion_tables, expand) -> 
             except SpecError:
                 return None
             shared[motion] = (tables, axes[i])
-    return motions, axes
+    return motions, axes, (columns, full)
 
 
 def _windows_ok(visible: list) -> bool:
@@ -148,24 +154,29 @@ def _windows_ok(visible: list) -> bool:
     return True
 
 
-def plain_block(spec_dots: list, axes: dict, axes_of, field: tuple[float, float], n_frames: int):
+def plain_block(spec_dots: list, axes: dict, axes_of, field: tuple[float, float], n_frames: int, keyed: tuple | None = None):
     """The top-level dots of a plain spec as a `columns.Block`, in the very
     normal form `ir.normalise` gives them (so that it passes them by): each
     distinct motion's components normalised once, centres moved by its
     constant terms, windows merged and clipped.  ``axes[i]`` or else
     ``axes_of(i)`` gives dot i's (x, y) components; SpecError from it (and
-    a number too large for a float) is the caller's to handle."""
+    a number too large for a float) is the caller's to handle.  ``keyed``:
+    the dots' `key_columns`, if known."""
     import numpy as np
 
     from .. import ir
     from ..columns import Axis, Block, Columns
 
     m = len(spec_dots)
-    default = (field[0] / 2, field[1] / 2)
-    names = [d["name"] if "name" in d else f"dot{i + 1}" for i, d in enumerate(spec_dots)]
+    given, full = keyed if keyed is not None else key_columns(spec_dots)
+
+    def column(key: str, default) -> list:
+        return given[key] if key in full else [d.get(key, default) for d in spec_dots]
+
+    names = given["name"] if "name" in full else [d["name"] if "name" in d else f"dot{i + 1}" for i, d in enumerate(spec_dots)]
     # fromiter over the pairs: twice as fast as np.array of a list of lists (a checked pair of numbers each).
-    center = np.fromiter(chain.from_iterable([d.get("center", default) for d in spec_dots]), np.float64, 2 * m).reshape(m, 2)
-    drift = np.fromiter(chain.from_iterable([d.get("drift", (0.0, 0.0)) for d in spec_dots]), np.float64, 2 * m).reshape(m, 2) + 0.0  # no -0.0
+    center = np.fromiter(chain.from_iterable(column("center", (field[0] / 2, field[1] / 2))), np.float64, 2 * m).reshape(m, 2)
+    drift = np.fromiter(chain.from_iterable(column("drift", (0.0, 0.0))), np.float64, 2 * m).reshape(m, 2) + 0.0  # no -0.0
     both = list(axes.values()) if len(axes) == m else [axes[i] if i in axes else tuple(map(tuple, axes_of(i))) for i in range(m)]
     # Each distinct pair of component tuples (the shared expansion of one
     # motion string) normalised once, as ir.normalise does (keyed by identity; `both` keeps them alive).
@@ -181,27 +192,26 @@ def plain_block(spec_dots: list, axes: dict, axes_of, field: tuple[float, float]
         count = size[k]
         src = np.repeat((np.cumsum(size) - size)[k], count) + (np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count))
         columns.append(Axis(*(values[src] for values in flat), np.repeat(np.arange(m), count), count))
-    windowed, win = _windows(spec_dots, n_frames)
+    windowed, win = _windows(column("visible", None), n_frames)
     return Block(names, Columns(center, drift, tuple(columns), windowed, *win), n_frames)
 
 
-def _windows(spec_dots: list, n_frames: int):
-    """Each dot's windows as ir.normalise_windows makes them, as columns:
-    (windowed, (dot, first, end)).  Dots of one window each (a lifetime
-    written out) are clipped all at once."""
+def _windows(visible: list, n_frames: int):
+    """Each dot's windows (``visible``, None: always) as ir.normalise_windows
+    makes them, as columns: (windowed, (dot, first, end)).  Dots of one
+    window each (a lifetime written out) are clipped all at once."""
     import numpy as np
 
     from .. import ir
 
-    visible = [d.get("visible") for d in spec_dots]
-    given = [j for j, w in enumerate(visible) if w is not None]
-    if all(len(visible[j]) == 1 for j in given):
-        pairs = np.fromiter(chain.from_iterable([visible[j][0] for j in given]), np.float64, 2 * len(given)).reshape(-1, 2)
+    given = range(len(visible)) if None not in visible else [j for j, w in enumerate(visible) if w is not None]
+    if set(map(len, map(visible.__getitem__, given))) <= {1}:
+        pairs = np.fromiter(chain.from_iterable(map(itemgetter(0), map(visible.__getitem__, given))), np.float64, 2 * len(given)).reshape(-1, 2)
         if not np.array_equal(pairs, np.trunc(pairs)) or (np.abs(pairs) > 2**52).any():
             raise ValueError("windows of fractional or huge frame numbers")  # int() of each: the dot by dot path
         first, end = np.maximum(pairs[:, 0], 0).astype(np.int64), np.minimum(pairs[:, 1], n_frames).astype(np.int64)
         dots = np.array(given, dtype=np.int64)
-        windowed = np.zeros(len(spec_dots), dtype=bool)
+        windowed = np.zeros(len(visible), dtype=bool)
         windowed[dots] = ~((first == 0) & (end == n_frames) & (end > first))  # every frame: None
         keep = (end > first) & windowed[dots]  # an empty window leaves the dot windowed, never shown
         return windowed, (dots[keep], first[keep], end[keep])

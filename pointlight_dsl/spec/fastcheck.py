@@ -14,6 +14,7 @@ from __future__ import annotations
 import json
 import re
 from itertools import chain
+from operator import itemgetter
 from typing import Any
 
 from ..diagnostics import Diagnostic
@@ -99,18 +100,34 @@ _NAMES = re.compile(r"(?:[A-Za-z0-9][A-Za-z0-9_-]*\n)*")  # DOT_NAME_PATTERN, a 
 _NUMBERS = frozenset((int, float))
 
 
-def dots_are_valid(dots: list) -> bool:
+def key_columns(dots: list[dict]) -> tuple[dict[str, list], frozenset]:
+    """Each key's values over ``dots`` (tables), in the dots' order, and the
+    keys every dot has.  Dots that all have the same keys (a display written
+    out by a program) are read by C loops alone: one itemgetter a dot, one zip."""
+    keys = set().union(*dots)
+    n = len(dots)
+    if keys and set(map(len, dots)) == {len(keys)}:  # every dot has every key
+        order = tuple(keys)
+        rows = map(itemgetter(*order), dots)
+        columns = {order[0]: list(rows)} if len(order) == 1 else dict(zip(order, map(list, zip(*rows))))
+        return columns, frozenset(keys)
+    columns = {key: [d[key] for d in dots if key in d] for key in keys}
+    return columns, frozenset(k for k, v in columns.items() if len(v) == n)
+
+
+def dots_are_valid(dots: list, columns: dict[str, list] | None = None) -> bool:
     """What ``all(map(dot_is_valid, dots))`` says, checked a key at a time over
     all the dots (thousands of dots of one shape cost a few list passes, not a
     call per value).  A value of a kind it does not expect goes to
-    `dot_is_valid` with its dot, so the answer is the same."""
-    if not all(type(d) is dict for d in dots):
-        return all(map(dot_is_valid, dots))
-    keys = set().union(*dots)
-    if not keys <= _DOT_KEYS:
+    `dot_is_valid` with its dot, so the answer is the same.  ``columns``:
+    `key_columns` of the dots, if the caller has them already."""
+    if columns is None:
+        if not all(type(d) is dict for d in dots):
+            return all(map(dot_is_valid, dots))
+        columns = key_columns(dots)[0]
+    if not columns.keys() <= _DOT_KEYS:
         return False
-    for key in keys:
-        values = [d[key] for d in dots if key in d]
+    for key, values in columns.items():
         kinds = set(map(type, values))  # map, set and chain run in C: a few passes, not a call a value
         if key == "name":
             plain = kinds == {str} and _NAMES.fullmatch("\n".join(values) + "\n")

@@ -224,16 +224,25 @@ _CONTAINERS = (dict, list)
 
 def depth_exceeds(doc: object, limit: int = MAX_DEPTH) -> bool:
     """True if lists and tables nest deeper than ``limit`` (checked without recursion)."""
+    return depth_and_keys(doc, limit)[0]
+
+
+def depth_and_keys(doc: object, limit: int = MAX_DEPTH) -> tuple[bool, int]:
+    """(nested deeper than ``limit``, keys of every table counted): one walk
+    that does the depth check and counts what a duplicate-key check compares
+    against the text (the count stops where the depth check does)."""
     # Level by level: a spec of thousands of dots is mostly numbers, and only
     # containers are carried to the next level.
     level = [doc] if type(doc) in _CONTAINERS else []
-    depth = 0
+    depth = keys = 0
     while level:
         if depth > limit:
-            return True
+            return True, keys
+        tables = [node for node in level if type(node) is dict]
+        keys += sum(map(len, tables))
         level = [v for node in level for v in (node.values() if type(node) is dict else node) if type(v) in _CONTAINERS]
         depth += 1
-    return False
+    return False, keys
 
 
 def failure_text(e: BaseException) -> str:

@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Iterator
 
 from ..diagnostics import Diagnostic, SpecError, did_you_mean, pointer, short
+from .jsontext import DuplicateKey, json_quick, no_duplicate_keys
 from .limits import MAX_DEPTH, depth_exceeds, read_regular
 from .units import LENGTH_PATTERN
 from .calls import _ANGLE, ANGLE_UNITS, ANGLE_WORDS, _plural
@@ -81,12 +82,16 @@ def parse_document(source: Source) -> dict[str, Any]:
         raise SpecError(Diagnostic("empty file: a spec needs at least `pointlight = 1`, [display] and one [[dot]]", file=file))
     if text.startswith("\ufeff"):
         text = text[1:]
-    if file.lower().endswith(".json"):
+    json_file = file.lower().endswith(".json")
+    doc, deep = json_quick(text) if json_file else (None, None)
+    if deep is not None:
+        pass  # decoded and checked in one walk
+    elif json_file:
         try:
-            doc = json.loads(text, object_pairs_hook=_no_duplicate_keys)
+            doc = json.loads(text, object_pairs_hook=no_duplicate_keys)
         except json.JSONDecodeError as e:
             raise SpecError(Diagnostic(f"invalid JSON: {e.msg}", file=file, line=e.lineno, column=e.colno)) from None
-        except _DuplicateKey as e:
+        except DuplicateKey as e:
             raise SpecError(Diagnostic(f"invalid JSON: key '{e.args[0]}' appears twice in one object", file=file)) from None
         except RecursionError:
             raise SpecError(Diagnostic(f"invalid JSON: lists or tables nested too deeply (at most {MAX_DEPTH})", file=file)) from None
@@ -108,26 +113,11 @@ def parse_document(source: Source) -> dict[str, Any]:
             raise SpecError(Diagnostic(f"invalid TOML: {e}", file=file)) from None
         except RecursionError:
             raise SpecError(Diagnostic(f"invalid TOML: lists or tables nested too deeply (at most {MAX_DEPTH})", file=file)) from None
-    if depth_exceeds(doc):
+    if deep if deep is not None else depth_exceeds(doc):
         raise SpecError(Diagnostic(f"lists or tables nested too deeply (at most {MAX_DEPTH})", file=file))
     if not isinstance(doc, dict):
         raise SpecError(Diagnostic(f"expected an object at the top, got {_kind(doc)}", file=file, pointer=""))
     return doc
-
-
-class _DuplicateKey(ValueError):
-    pass
-
-
-def _no_duplicate_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
-    out = dict(pairs)
-    if len(out) != len(pairs):  # rare: find the key written twice
-        seen: set[str] = set()
-        for key, _ in pairs:
-            if key in seen:
-                raise _DuplicateKey(key)
-            seen.add(key)
-    return out
 
 
 # --------------------------------------------------------------------------
