@@ -58,10 +58,19 @@ def compile_file(path: str | Path, max_samples: int | None = None) -> Compiled:
     """Read, validate and compile one spec file; SpecError lists every problem."""
     # Whatever goes wrong with one spec (recursion, overflow, memory) is that
     # spec's diagnostic, so that a build or check goes on with the others.
-    with guarded(str(path)):
-        source = read_source(path)
-        doc = parse_document(source)
-        display, warnings = compile_document(doc, source.path, max_samples)
+    # The document and the display are trees without reference cycles: the
+    # cyclic collector is paused while they are made (a spec of thousands of
+    # dots would have it walk the fresh tables again and again for nothing).
+    paused = gc.isenabled()
+    gc.disable()
+    try:
+        with guarded(str(path)):
+            source = read_source(path)
+            doc = parse_document(source)
+            display, warnings = compile_document(doc, source.path, max_samples)
+    finally:
+        if paused:
+            gc.enable()
     return Compiled(display, source, tuple(warnings))
 
 

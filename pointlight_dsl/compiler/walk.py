@@ -53,7 +53,10 @@ def _text_of(doc: dict[str, Any], columns: dict[str, list]) -> str | None:
             return None
     except OverflowError:  # an integer too large for a float
         return None
-    return document_text({**{k: v for k, v in doc.items() if k != "dot"}, "dot": columns.get("motion", [])})
+    motions = columns.get("motion", [])
+    if set(map(type, motions)) <= {str}:  # thousands of dots often share a handful of strings: each looked at once
+        motions = list(dict.fromkeys(motions))
+    return document_text({**{k: v for k, v in doc.items() if k != "dot"}, "dot": motions})
 
 
 def plain_dots(doc: dict[str, Any], file: str | None, motion_tables, expand) -> tuple[dict[int, list], dict[int, tuple], tuple] | None:
@@ -123,7 +126,7 @@ def plain_dots(doc: dict[str, Any], file: str | None, motion_tables, expand) -> 
                 return None  # an angle out of range: reported at its own dot by the long way
         else:
             read = [shared[m] for m in given]
-            return dict(enumerate(r[0] for r in read)), dict(enumerate(r[1] for r in read)), (columns, full)
+            return dict(enumerate(map(itemgetter(0), read))), dict(enumerate(map(itemgetter(1), read))), (columns, full)
         shared.clear()
     for i, (dot, motion) in enumerate(zip(dots, given)):
         alone = type(motion) is str and "x" not in dot and "y" not in dot and "phase" not in dot
@@ -180,9 +183,11 @@ def plain_block(spec_dots: list, axes: dict, axes_of, field: tuple[float, float]
     both = list(axes.values()) if len(axes) == m else [axes[i] if i in axes else tuple(map(tuple, axes_of(i))) for i in range(m)]
     # Each distinct pair of component tuples (the shared expansion of one
     # motion string) normalised once, as ir.normalise does (keyed by identity; `both` keeps them alive).
-    seen: dict[int, int] = {}
-    k = np.array([seen.setdefault(id(pair), len(seen)) for pair in both], dtype=np.intp)
-    distinct = list({id(pair): pair for pair in both}.values())
+    ids = list(map(id, both))
+    by_id = dict(zip(ids, both))
+    place = dict(zip(by_id, range(len(by_id))))
+    k = np.fromiter(map(place.__getitem__, ids), np.intp, m)
+    distinct = list(by_id.values())
     columns = []
     for axis in (0, 1):
         normal = [ir.normalise_axis(tuple(pair[axis])) for pair in distinct]

@@ -27,17 +27,17 @@ def json_quick(text: str) -> tuple[Any, bool | None]:
     (a ':' inside a string, or a key repeated, makes the count fall short,
     and then the object hook decides, one call a table)."""
     # Decoded JSON holds no reference cycles: the cyclic collector, run again
-    # and again as thousands of tables are made, would find nothing.
+    # and again as thousands of tables are made and walked, would find nothing.
     paused = gc.isenabled()
     gc.disable()
     try:
         doc = json.loads(text)
+        deep, keys = depth_and_keys(doc)
     except (ValueError, RecursionError):  # reported by the checked way, in its order
         return None, None
     finally:
         if paused:
             gc.enable()
-    deep, keys = depth_and_keys(doc)
     if deep:
         return None, None  # the checked way: whatever it meets first
     return (doc, False) if keys == text.count(":") else (None, None)
