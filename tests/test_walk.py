@@ -68,3 +68,32 @@ def test_a_spoilt_spec_is_reported_as_the_long_way_reports_it(spoil):
     with pytest.raises(SpecError) as slow:
         long_way(doc)
     assert [str(d) for d in fast.value.diagnostics] == [str(d) for d in slow.value.diagnostics]
+
+
+def _shaped(shape: str, n: int = 200) -> dict:
+    dots = []
+    for i in range(n):
+        dot = {"name": f"d{i}", "motion": f"circle({5 + i % 8})"}
+        if shape in ("all", "centres") or (shape == "some" and i % 3):
+            dot["center"] = [40 + i % 8 * 30, 120.5]
+        if shape == "all" or (shape == "some" and i % 5 == 0):
+            dot["drift"] = [-0.0 if i % 2 else 1.5, 0]
+        if shape in ("all", "centres") or (shape == "some" and i % 2):
+            dot["visible"] = [[i, i + 8]] if i % 4 else [[0, 3], [i + 4, i + 9]]
+        if shape == "unnamed" and i % 2:
+            del dot["name"]
+        dots.append(dot)
+    return {"pointlight": 1, "display": {"name": "shapes", "samples_per_cycle": 60, "cycles": 4, "endpoint": False}, "dot": dots}
+
+
+@pytest.mark.parametrize("shape", ["all", "centres", "some", "bare", "unnamed"])
+def test_dots_of_one_shape_or_many_compile_as_the_long_way_compiles_them(shape):
+    # Every dot with the same keys is read a key at a time by C loops; dots of mixed keys a dot at a time.
+    from pointlight_dsl.evaluate import positions
+
+    doc = _shaped(shape)
+    assert walk.plain_dots(doc, "x.json", document._motion_tables, document._expand) is not None
+    fast, _ = document.compile_document(copy.deepcopy(doc), "x.json")
+    slow, _ = long_way(doc)
+    assert ir.to_json(fast) == ir.to_json(slow)
+    assert positions(fast).tobytes() == positions(slow).tobytes()

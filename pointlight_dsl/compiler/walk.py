@@ -113,9 +113,13 @@ def plain_dots(doc: dict[str, Any], file: str | None, motion_tables, expand) -> 
     shared: dict[str, tuple[list, tuple | None]] = {}
     if strings and not {"x", "y", "phase"} & columns.keys():
         # Each dot is one motion string and nothing else: each distinct string read and expanded once.
-        first: dict[str, int] = {}
-        for i, motion in enumerate(given):
-            first.setdefault(motion, i)
+        distinct = dict.fromkeys(given)
+        if len(distinct) <= 64:  # each string's first dot found by C scans
+            first = {motion: given.index(motion) for motion in distinct}
+        else:
+            first = {}
+            for i, motion in enumerate(given):
+                first.setdefault(motion, i)
         for motion, i in first.items():
             tables, errors = motion_tables(motion, ("dot", i, "motion"), file)
             if errors or len(tables) != 1:
@@ -125,7 +129,7 @@ def plain_dots(doc: dict[str, Any], file: str | None, motion_tables, expand) -> 
             except SpecError:
                 return None  # an angle out of range: reported at its own dot by the long way
         else:
-            read = [shared[m] for m in given]
+            read = list(map(shared.__getitem__, given))
             return dict(enumerate(map(itemgetter(0), read))), dict(enumerate(map(itemgetter(1), read))), (columns, full)
         shared.clear()
     for i, (dot, motion) in enumerate(zip(dots, given)):
@@ -177,9 +181,15 @@ def plain_block(spec_dots: list, axes: dict, axes_of, field: tuple[float, float]
         return given[key] if key in full else [d.get(key, default) for d in spec_dots]
 
     names = given["name"] if "name" in full else [d["name"] if "name" in d else f"dot{i + 1}" for i, d in enumerate(spec_dots)]
-    # fromiter over the pairs: twice as fast as np.array of a list of lists (a checked pair of numbers each).
-    center = np.fromiter(chain.from_iterable(column("center", (field[0] / 2, field[1] / 2))), np.float64, 2 * m).reshape(m, 2)
-    drift = np.fromiter(chain.from_iterable(column("drift", (0.0, 0.0))), np.float64, 2 * m).reshape(m, 2) + 0.0  # no -0.0
+
+    def pairs(key: str, default: tuple[float, float]) -> np.ndarray:
+        if key not in given:  # no dot gives one
+            return np.tile(np.array(default, dtype=np.float64), (m, 1))
+        # fromiter over the pairs: twice as fast as np.array of a list of lists (a checked pair of numbers each).
+        return np.fromiter(chain.from_iterable(column(key, default)), np.float64, 2 * m).reshape(m, 2)
+
+    center = pairs("center", (field[0] / 2, field[1] / 2))
+    drift = pairs("drift", (0.0, 0.0)) + 0.0  # no -0.0
     both = list(axes.values()) if len(axes) == m else [axes[i] if i in axes else tuple(map(tuple, axes_of(i))) for i in range(m)]
     # Each distinct pair of component tuples (the shared expansion of one
     # motion string) normalised once, as ir.normalise does (keyed by identity; `both` keeps them alive).
