@@ -60,14 +60,15 @@ def compile_file(path: str | Path, max_samples: int | None = None) -> Compiled:
     # spec's diagnostic, so that a build or check goes on with the others.
     # The document and the display are trees without reference cycles: the
     # cyclic collector is paused while they are made (a spec of thousands of
-    # dots would have it walk the fresh tables again and again for nothing).
+    # dots would have it walk the fresh tables again and again for nothing),
+    # and the document is let go before it runs again (held here, its tens of
+    # thousands of tables would be walked once more, for nothing, on the way out).
     paused = gc.isenabled()
     gc.disable()
     try:
         with guarded(str(path)):
             source = read_source(path)
-            doc = parse_document(source)
-            display, warnings = compile_document(doc, source.path, max_samples)
+            display, warnings = compile_document(parse_document(source), source.path, max_samples)
     finally:
         if paused:
             gc.enable()
