@@ -58,10 +58,20 @@ def compile_file(path: str | Path, max_samples: int | None = None) -> Compiled:
     """Read, validate and compile one spec file; SpecError lists every problem."""
     # Whatever goes wrong with one spec (recursion, overflow, memory) is that
     # spec's diagnostic, so that a build or check goes on with the others.
-    with guarded(str(path)):
-        source = read_source(path)
-        doc = parse_document(source)
-        display, warnings = compile_document(doc, source.path, max_samples)
+    # The document and the display are trees without reference cycles: the
+    # cyclic collector is paused while they are made (a spec of thousands of
+    # dots would have it walk the fresh tables again and again for nothing),
+    # and the document is let go before it runs again (held here, its tens of
+    # thousands of tables would be walked once more, for nothing, on the way out).
+    paused = gc.isenabled()
+    gc.disable()
+    try:
+        with guarded(str(path)):
+            source = read_source(path)
+            display, warnings = compile_document(parse_document(source), source.path, max_samples)
+    finally:
+        if paused:
+            gc.enable()
     return Compiled(display, source, tuple(warnings))
 
 
@@ -100,12 +110,12 @@ def _compile_document(
         )
     plain = walk.plain_dots(doc, file, _motion_tables, _expand)
     if plain is not None:  # valid, and plain dots only: checked in one walk
-        (motions, axes), spec_dots, spec_figures, figure_motions, models = plain, doc["dot"], [], {}, {}
+        (motions, axes, keyed), spec_dots, spec_figures, figure_motions, models = plain, doc["dot"], [], {}, {}
     else:
         doc, spec_dots, spec_figures, motions, figure_motions, models = _checked(doc, file)
-        axes = {}
+        axes, keyed = {}, None
     meta = doc["display"]
-    return _compiled(doc, file, max_samples, spec_dots, spec_figures, motions, axes, figure_motions, models, meta, plain is not None)
+    return _compiled(doc, file, max_samples, spec_dots, spec_figures, motions, axes, figure_motions, models, meta, keyed)
 
 
 def _checked(doc: dict[str, Any], file: str | None) -> tuple:
@@ -161,7 +171,7 @@ def _checked(doc: dict[str, Any], file: str | None) -> tuple:
     return doc, spec_dots, spec_figures, motions, figure_motions, models
 
 
-def _compiled(doc, file, max_samples, spec_dots, spec_figures, motions, axes, figure_motions, models, meta, plain=False) -> tuple[ir.Display, list[Diagnostic]]:
+def _compiled(doc, file, max_samples, spec_dots, spec_figures, motions, axes, figure_motions, models, meta, keyed=None) -> tuple[ir.Display, list[Diagnostic]]:
     errors: list[Diagnostic] = []
     field = tuple(float(v) for v in meta.get("field", (320, 240)))
     appearance, dot_looks, figure_looks, monitor, errors = looks.appearance_of(doc, field, file)
@@ -179,9 +189,9 @@ def _compiled(doc, file, max_samples, spec_dots, spec_figures, motions, axes, fi
     # Dots and figures share one namespace.
     dots, names, groups = [], {}, []
     block = None
-    if plain and not spec_figures:  # checked in one walk: the dots are born as columns, already normal
+    if keyed is not None and not spec_figures:  # checked in one walk: the dots are born as columns, already normal
         try:
-            block = walk.plain_block(spec_dots, axes, lambda i: _axes(spec_dots[i], motions[i], file), field, n_frames)
+            block = walk.plain_block(spec_dots, axes, lambda i: _axes(spec_dots[i], motions[i], file), field, n_frames, keyed)
         except (SpecError, ArithmeticError, ValueError, TypeError):
             block = None  # the dot by dot path below reports it at its place
     if block is not None:
