@@ -380,7 +380,30 @@ def _wait_for_session_to_end(pgid: int, timeout_s: float = 120.0) -> None:
     raise AssertionError(f"processes of session {pgid} outlived their parent by {timeout_s} s")
 
 
-def test_sigkill_of_a_build_at_20_moments_leaves_no_scratch_after_the_next_build(tmp_path):
+def _library_of_six(lib: Path) -> None:
+    lib.mkdir()
+    for i in range(6):
+        dots = "".join(f'[[dot]]\ncenter = [{60 + k}, {60 + k}]\nmotion = "circle(r={1 + k % 5})"\n' for k in range(60))
+        (lib / f"s{i}.toml").write_text(f'pointlight = 1\n[display]\nname = "s{i}"\nsamples_per_cycle = 30\ncycles = 1\n' + dots)
+
+
+def _no_scratch_left(tmp_path: Path, tmpdir: Path, when: str) -> None:
+    assert not (tmp_path / "out" / ".pldc-scratch").exists(), when
+    # Neither a job's scratch nor a Dask cluster's workspace where no build looks.
+    assert not [p.name for p in tmpdir.iterdir() if p.name.startswith(("pldc-", "dask-"))], when
+    assert not [p for p in (tmp_path / "out").rglob(".*") if ".tmp" in p.name], when
+
+
+def _flip_cycles(lib: Path, round_: int) -> None:
+    for spec in lib.iterdir():  # every round has jobs to run
+        spec.write_text(spec.read_text().replace(f"cycles = {1 + round_ % 2}\n", f"cycles = {1 + (round_ + 1) % 2}\n"))
+
+
+@pytest.mark.parametrize("workers", [["-j", "2"], ["--dask", "local:2"]], ids=["j2", "dask"])
+def test_sigkill_of_a_build_at_20_moments_leaves_no_scratch_after_the_next_build(tmp_path, workers):
+    """The moments are drawn from a seeded generator over the time a build takes
+    here; whichever moment a kill falls on (before the pool, mid-job, while the
+    manifest is written), the assertions hold."""
     import os
     import random
     import signal
@@ -389,21 +412,18 @@ def test_sigkill_of_a_build_at_20_moments_leaves_no_scratch_after_the_next_build
     import time
 
     lib = tmp_path / "lib"
-    lib.mkdir()
-    for i in range(6):
-        dots = "".join(f'[[dot]]\ncenter = [{60 + k}, {60 + k}]\nmotion = "circle(r={1 + k % 5})"\n' for k in range(60))
-        (lib / f"s{i}.toml").write_text(f'pointlight = 1\n[display]\nname = "s{i}"\nsamples_per_cycle = 30\ncycles = 1\n' + dots)
+    _library_of_six(lib)
     tmpdir = tmp_path / "tmpdir"
     tmpdir.mkdir()
     env = dict(os.environ, PYTHONPATH=str(ROOT), TMPDIR=str(tmpdir))
-    argv = [sys.executable, "-m", "pointlight_dsl", "build", "lib", "--out", "out", "-b", "csv,svg", "-j", "2"]
+    argv = [sys.executable, "-m", "pointlight_dsl", "build", "lib", "--out", "out", "-b", "csv,svg", *workers]
     rng = random.Random(24)
     start = time.monotonic()
     subprocess.run(argv, cwd=tmp_path, env=env, capture_output=True, timeout=300, check=True)
     span = time.monotonic() - start  # how long a build takes here: the kills fall anywhere in it
+    _no_scratch_left(tmp_path, tmpdir, "a whole build")
     for round_ in range(20):
-        for spec in lib.iterdir():  # every round has jobs to run
-            spec.write_text(spec.read_text().replace(f"cycles = {1 + round_ % 2}\n", f"cycles = {1 + (round_ + 1) % 2}\n"))
+        _flip_cycles(lib, round_)
         proc = subprocess.Popen(argv, cwd=tmp_path, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
         time.sleep(rng.uniform(0, span))
         proc.send_signal(signal.SIGKILL)
@@ -411,6 +431,59 @@ def test_sigkill_of_a_build_at_20_moments_leaves_no_scratch_after_the_next_build
         _wait_for_session_to_end(proc.pid)
         r = subprocess.run(argv, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
         assert r.returncode == 0, r.stderr
-        assert not (tmp_path / "out" / ".pldc-scratch").exists()
-        assert not [p.name for p in tmpdir.iterdir() if p.name.startswith("pldc-")], f"round {round_}"
-        assert not [p for p in (tmp_path / "out").rglob(".*") if ".tmp" in p.name], f"round {round_}"
+        _no_scratch_left(tmp_path, tmpdir, f"round {round_}")
+
+
+def _dask_workers(pgid: int) -> list[int]:
+    """The worker processes of a build's session (multiprocessing's spawned children)."""
+    import os
+
+    found = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit() and int(entry) != pgid:
+            try:
+                if os.getpgid(int(entry)) == pgid and b"spawn_main" in Path(f"/proc/{entry}/cmdline").read_bytes():
+                    found.append(int(entry))
+            except OSError:
+                pass
+    return found
+
+
+def test_sigkill_of_dask_workers_mid_build_leaves_no_scratch(tmp_path):
+    """A worker killed mid-job (its scratch half-written) at 5 seeded moments:
+    Dask reruns the job elsewhere, the build ends well, nothing is left."""
+    import os
+    import random
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    lib = tmp_path / "lib"
+    _library_of_six(lib)
+    tmpdir = tmp_path / "tmpdir"
+    tmpdir.mkdir()
+    env = dict(os.environ, PYTHONPATH=str(ROOT), TMPDIR=str(tmpdir))
+    argv = [sys.executable, "-m", "pointlight_dsl", "build", "lib", "--out", "out", "-b", "csv,svg,mp4", "--dask", "local:2"]
+    rng = random.Random(25)
+    start = time.monotonic()
+    subprocess.run(argv, cwd=tmp_path, env=env, capture_output=True, timeout=300, check=True)
+    span = time.monotonic() - start
+    for round_ in range(5):
+        _flip_cycles(lib, round_)
+        proc = subprocess.Popen(argv, cwd=tmp_path, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True)
+        time.sleep(rng.uniform(0, span))
+        victims = _dask_workers(proc.pid)
+        if victims:
+            try:
+                os.kill(rng.choice(sorted(victims)), signal.SIGKILL)
+            except ProcessLookupError:
+                pass  # it had ended: the build went on without that kill
+        _, err = proc.communicate(timeout=300)
+        _wait_for_session_to_end(proc.pid)
+        # A build that lost a worker either rebuilt its jobs or names them; it never leaves scratch.
+        assert proc.returncode in (0, 2) and "Traceback" not in err, err
+        _no_scratch_left(tmp_path, tmpdir, f"round {round_}")
+    r = subprocess.run(argv, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    _no_scratch_left(tmp_path, tmpdir, "the build after")

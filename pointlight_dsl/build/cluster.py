@@ -2,11 +2,15 @@
 
 `DaskExecutor` is the build's `Executor` interface on ``dask.distributed``.
 Each job is `run_job`, as in a local build: the scheduler sends a worker the
-pickled `Task` (the compiled IR, the backend's options, the spec's name and
-hash: no paths to read), the worker compiles in a private scratch folder and
+pickled `Task` (the spec's bytes, name and hash and the backend's options:
+no paths to read), the worker compiles in a private scratch folder and
 sends back the files' bytes and SHA-256s.  The client alone writes files
 into OUTDIR and alone owns the manifest, so the workers need no shared file
 system and a cluster can never half-write a manifest.
+
+A ``local:N`` cluster keeps its own files and its jobs' scratch in OUTDIR's
+scratch folder, so that a kill of the build (or of a worker) at any moment
+leaves nothing that the next build or verify of OUTDIR does not remove.
 
 Faults:
 
@@ -27,6 +31,7 @@ Faults:
 from __future__ import annotations
 
 import logging
+import os
 import re
 import uuid
 from typing import Iterator
@@ -60,38 +65,91 @@ class DaskExecutor(Executor):
     ``local:N`` (a `LocalCluster` of N worker processes on this machine)."""
 
     def __init__(self, address: str, command: str = "pldc build"):
-        distributed = _distributed()
+        _distributed()
+        self.address = address
+        self.command = command
+        self._cluster = None
+        self._client = None
+        self._futures: dict = {}
+        self._workers: int | None = None
+        # A scratch folder on this machine (OUTDIR's, given by use_scratch):
+        # only a local:N cluster's workers can see it.
+        self.scratch_root: str | None = None
+        local = _LOCAL.fullmatch(address.strip())
+        if local:
+            workers = int(local.group(1))
+            if not 1 <= workers <= 256:
+                raise SpecError(Diagnostic(f"--dask local:N takes 1 to 256 workers, got {workers}", file=command))
+            # Started when the build has locked OUTDIR (use_scratch) or at the
+            # first job: the cluster's own scratch goes into OUTDIR's.
+            self._workers = workers
+            return
+        if "://" not in address and not re.fullmatch(r"[\w.-]+:[0-9]+", address.strip()):
+            raise SpecError(
+                Diagnostic(f"--dask takes a scheduler address or local:N, got '{address}'", file=command, hint="e.g. tcp://head-node:8786 or local:2")
+            )
+        self._connect(lambda distributed: distributed.Client(address, timeout=CONNECT_TIMEOUT_S))
+
+    def use_scratch(self, folder: str) -> None:
+        """The build's scratch folder (OUTDIR's own, under its lock): a local
+        cluster keeps its workers' files there and its jobs their scratch, so
+        that what a kill leaves the next build or verify removes.  A remote
+        cluster's workers cannot see it: theirs stays in their own temporary
+        folder (run_job sweeps what dead workers left there)."""
+        if self._workers is None:
+            return
+        self.scratch_root = folder
+        if self._client is None:
+            self._start(os.path.join(folder, "dask"))
+
+    @property
+    def client(self):
+        if self._client is None and self._workers is not None:
+            self._start(None)
+        return self._client
+
+    @client.setter
+    def client(self, value) -> None:
+        self._client = value
+
+    def _start(self, local_directory: str | None) -> None:
         import dask
 
-        self.address = address
-        self._cluster = None
-        self._futures: dict = {}
-        local = _LOCAL.fullmatch(address.strip())
+        settings = {"distributed.scheduler.allowed-failures": ALLOWED_FAILURES}
+        if local_directory is not None:  # the scheduler's workspace too, not only the workers'
+            settings["temporary-directory"] = local_directory
+
+        def start(distributed):
+            with dask.config.set(settings):
+                self._cluster = distributed.LocalCluster(
+                    n_workers=self._workers,
+                    processes=True,
+                    threads_per_worker=1,
+                    dashboard_address=None,
+                    silence_logs=logging.ERROR,
+                    local_directory=local_directory,
+                )
+            return distributed.Client(self._cluster, timeout=CONNECT_TIMEOUT_S)
+
+        self._connect(start)
+
+    def _connect(self, make) -> None:
+        address, command = self.address, self.command
         try:
-            if local:
-                workers = int(local.group(1))
-                if not 1 <= workers <= 256:
-                    raise SpecError(Diagnostic(f"--dask local:N takes 1 to 256 workers, got {workers}", file=command))
-                with dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES}):
-                    self._cluster = distributed.LocalCluster(
-                        n_workers=workers,
-                        processes=True,
-                        threads_per_worker=1,
-                        dashboard_address=None,
-                        silence_logs=logging.ERROR,
-                    )
-                self.client = distributed.Client(self._cluster, timeout=CONNECT_TIMEOUT_S)
-            else:
-                if "://" not in address and not re.fullmatch(r"[\w.-]+:[0-9]+", address.strip()):
-                    raise SpecError(
-                        Diagnostic(f"--dask takes a scheduler address or local:N, got '{address}'", file=command, hint="e.g. tcp://head-node:8786 or local:2")
-                    )
-                self.client = distributed.Client(address, timeout=CONNECT_TIMEOUT_S)
+            self._client = make(_distributed())
         except SpecError:
             raise
-        except (OSError, TimeoutError, ValueError) as e:
+        except (OSError, TimeoutError, ValueError, RuntimeError, MemoryError) as e:
             self.close()
             reason = str(e).strip() or type(e).__name__
+            if self._workers is not None:  # "Nanny failed to start": a worker killed or out of memory as it started
+                raise SpecError(
+                    Diagnostic(
+                        f"the local Dask cluster of {self._workers} workers could not start: {reason}",
+                        file=command,
+                        hint="build again, with fewer workers or more memory (or -j N without Dask)",
+                    )
+                ) from None
             raise SpecError(
                 Diagnostic(
                     f"cannot reach the Dask scheduler at {address} within {CONNECT_TIMEOUT_S} s: {reason}",
@@ -131,7 +189,7 @@ class DaskExecutor(Executor):
             except SpecError:
                 pass  # the worker reports it, naming the spec
         key = f"pldc-{task.backend}-{task.key[:16]}-{uuid.uuid4().hex[:8]}"
-        future = self.client.submit(run_job, task, key=key, pure=False, retries=RETRIES)
+        future = self.client.submit(run_job, task, self.scratch_root, key=key, pure=False, retries=RETRIES)
         self._futures[future] = task
 
     def results(self) -> Iterator[Result]:
@@ -159,19 +217,21 @@ class DaskExecutor(Executor):
         """Queued and running jobs are dropped; the client writes nothing more."""
         futures = list(self._futures)
         self._futures.clear()
+        if self._client is None:
+            return
         try:
-            self.client.cancel(futures, force=True)
+            self._client.cancel(futures, force=True)
         except Exception:
             pass
 
     def close(self) -> None:
-        client = getattr(self, "client", None)
+        client = getattr(self, "_client", None)
         if client is not None:
             try:
                 client.close(timeout=CONNECT_TIMEOUT_S)
             except Exception:
                 pass
-            self.client = None
+            self._client = None
         if self._cluster is not None:
             try:
                 self._cluster.close(timeout=CONNECT_TIMEOUT_S)

@@ -11,7 +11,6 @@ displays that swapped names, keep every output).
 from __future__ import annotations
 
 import hashlib
-import json
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -24,11 +23,12 @@ from ..backends.estimate import free_bytes
 from ..spec.limits import human_bytes
 from ..output import Outputs
 from ..progress import Progress
+from ..spec.parser import Source
 from . import manifest, plan
 from .config import BuildConfig
 from .config import load as load_config
-from .executors import Executor, Result, make_executor, scratch_folder, sweep_scratch
-from .index import display_info, index_markdown
+from .executors import Executor, Result, sweep_scratch, with_scratch
+from .index import index_lines
 from .lock import OutdirLock
 from .report import BuildReport
 from .plan import (
@@ -41,6 +41,7 @@ from .plan import (
     job_key,
     load_item,
     options_json,
+    display_name as _display_name,
     primary_path,
     refuse_outdir_holding_specs,
     spec_root_text,
@@ -103,11 +104,14 @@ class _Build:
         self.old = old
         self.old_designs = old.get("designs") or {}
         self.old_entries = {(e["spec"], e["backend"]): e for e in old["outputs"]}
-        self.old_specs = old.get("specs", {})
+        # Kept packed, and dropped from the parsed manifest: the parent's memory is a library's keys.
+        self.old_specs = manifest.PackedSpecs(old.pop("specs", None))
         self.spec_root = spec_root_text(root, outdir)
         self.entries: dict[tuple[str, str], dict[str, Any]] = {}
-        self.spec_info: dict[str, dict[str, Any]] = {}
+        self.spec_info = manifest.PackedSpecs()  # spec -> its manifest record (what the index shows)
         self._diags: dict[tuple[str, str], tuple[list, list]] = {}
+        self._spec_diags: dict[str, tuple[list, list]] = {}  # spec -> compiling it: (warnings, errors), said once
+        self._conditions: dict[str, Any] = {}
         self._write_cost_s = 0.0
         self._last_write = 0.0
         self._live: set[str] = set()
@@ -123,12 +127,13 @@ class _Build:
         report.errors.extend(design_errors)
         report.failed.extend(self.failed_designs)
         spec_rels = [i.rel for i in self.inputs]
+        self._conditions = {i.rel: i for i in self.inputs if i.condition is not None}
         tasks = self._plan(self.inputs)
         done = 0
-        # Scratch inside OUTDIR: what a kill left there is removed here, and at the end.
-        executor = executor or make_executor(jobs, len(tasks), scratch_folder(self.outdir))
         with Progress(len(tasks), "build", enabled=self.progress and bool(tasks)) as bar:
             try:
+                # Scratch inside OUTDIR: what a kill left there was removed above; what this build leaves, below.
+                executor = with_scratch(executor, jobs, len(tasks), self.outdir)
                 with executor:
                     for t in tasks:
                         executor.submit(t)
@@ -139,8 +144,14 @@ class _Build:
             except KeyboardInterrupt as e:
                 report.interrupted = "SIGTERM" if type(e).__name__ == "Terminated" else "SIGINT"
                 report.not_run = len(tasks) - done
-        sweep_scratch(self.outdir)
-        for t in tasks:  # reported in task order, not completion order
+            finally:
+                sweep_scratch(self.outdir)
+        said: set[str] = set()
+        for t in tasks:  # reported in task order, not completion order; a spec's own diagnostics once
+            if t.spec not in said and t.spec in self._spec_diags:
+                said.add(t.spec)
+                report.warnings.extend(self._spec_diags[t.spec][0])
+                report.errors.extend(self._spec_diags[t.spec][1])
             warnings, errors = self._diags.get((t.spec, t.backend), ([], []))
             report.warnings.extend(warnings)
             report.errors.extend(errors)
@@ -174,7 +185,8 @@ class _Build:
                 report.failed.append(rel)
                 continue
             try:
-                sha = hashlib.sha256(item.read()).hexdigest()
+                data = item.read()
+                sha = hashlib.sha256(data).hexdigest()
             except SpecError as e:
                 report.errors.extend(e.diagnostics)
                 report.failed.append(rel)
@@ -194,27 +206,23 @@ class _Build:
                     report.skipped.append(entry["path"])
                 else:
                     stale.append(n)
-            if not stale and self.old_specs.get(rel, {}).get("sha256") == sha:
-                self.spec_info[rel] = self.old_specs[rel]
-                continue
+            if self.old_specs.get(rel, {}).get("sha256") == sha:
+                self.spec_info.put_packed(rel, self.old_specs.packed(rel))  # what the index shows: the same bytes, the same record
+                if not stale:
+                    continue
+            # The parent only parses the spec (for its display's name, which
+            # names the outputs): the worker compiles it, once a backend.
             try:
-                display, source, warnings = load_item(item)
+                name = _display_name(item, data)
             except SpecError as e:
                 report.errors.extend(e.diagnostics)
                 report.failed.extend(f"{rel} ({n})" for n in stale)
                 self._why.update({f"{rel} ({n})": e.diagnostics[0].message for n in stale})
                 continue
-            if self.werror and warnings:
-                report.errors.extend(as_errors(warnings))
-                report.failed.extend(f"{rel} ({n})" for n in stale)
-                self._why.update({f"{rel} ({n})": f"{warnings[0].message} (--werror)" for n in stale})
-                continue
-            report.warnings.extend(warnings)
-            sha = getattr(source, "sha256", sha)  # if the file changed under us: what was compiled
-            self.spec_info[rel] = {"sha256": sha, "display": display_info(display, source)}
+            keep = Source(rel, data) if item.condition is not None else None  # a condition's bytes are in memory already
             for n in stale:
-                primary = primary_path(rel, display.name, n)
-                other = claimed.get(primary)
+                primary = primary_path(rel, name or "invalid-name", n)
+                other = claimed.get(primary) if name else None  # a bad name: the worker says what is wrong
                 if other is not None and other != rel:
                     report.errors.append(
                         Diagnostic(
@@ -228,10 +236,7 @@ class _Build:
                     continue
                 claimed[primary] = rel
                 opts, opts_json = self.options_for(rel, n)
-                # No IR in the task: the worker compiles the spec again, so that
-                # the parent holds one display at a time, whatever the library's size.
-                keep = source if item.condition is not None else None  # a condition's bytes are in memory already
-                tasks.append(Task(rel, n, job_key(sha, n, opts_json), primary, None, keep, opts, spec_path=str(path), spec_sha256=sha))
+                tasks.append(Task(rel, n, job_key(sha, n, opts_json), primary, None, keep, opts, spec_path=str(path), spec_sha256=sha, outdir=str(self.outdir)))
         return tasks
 
     def _take(self, result: Result) -> None:
@@ -244,6 +249,13 @@ class _Build:
         if self.werror and warnings:
             errors, warnings = [*errors, *as_errors(warnings)], []
         self._diags[(t.spec, t.backend)] = (warnings, errors)
+        spec_errors = self._spec_errors(result, t)
+        if spec_errors:
+            report.failed.append(f"{t.spec} ({t.backend})")
+            self._why[f"{t.spec} ({t.backend})"] = spec_errors[0].message
+            return
+        if result.info is not None:
+            self.spec_info[t.spec] = {"sha256": t.sha256, "display": result.info}
         if result.internal is not None:
             report.internal.append(f"{where}: error: internal error in backend '{t.backend}': {result.internal}")
             report.failed.append(f"{t.spec} ({t.backend})")
@@ -278,6 +290,28 @@ class _Build:
             return d
         return replace(d, hint=self.config.fix_hint(t.spec, t.backend, d.fix))
 
+    def _spec_errors(self, result: Result, t: Task) -> list[Diagnostic]:
+        """The spec's own diagnostics (compiling it, not rendering), kept once a spec; its errors."""
+        known = self._spec_diags.get(t.spec)
+        if known is None:
+            where = str(self.root / t.spec)
+            warnings = [d.in_file(where) if d.file == t.spec else d for d in result.spec_warnings]
+            errors = [d.in_file(where) if d.file == t.spec else d for d in result.spec_errors]
+            if errors and t.spec in self._conditions:
+                errors = self._condition_errors(t.spec) or errors
+            if self.werror and warnings:
+                errors, warnings = [*errors, *as_errors(warnings)], []
+            known = self._spec_diags[t.spec] = (warnings, errors)
+        return known[1]
+
+    def _condition_errors(self, rel: str) -> list[Diagnostic]:
+        # Only when a condition failed: the parent compiles it, to name the factor's level that broke the base.
+        try:
+            load_item(self._conditions[rel])
+        except SpecError as e:
+            return list(e.diagnostics)
+        return []
+
     def _write(self, result: Result) -> None:
         targets = {}
         for rel in result.data:
@@ -297,19 +331,21 @@ class _Build:
                 with outputs.open(targets[rel]) as f:
                     f.write(data)
 
-    def _merged(self, final: bool) -> tuple[list[dict[str, Any]], dict[str, Any]]:
+    def _merged(self, final: bool) -> tuple[list[dict[str, Any]], manifest.PackedSpecs]:
         entries = dict(self.entries)
-        specs = dict(self.spec_info)
         for key, entry in self.old_entries.items():
             if key in entries or key in self.dropped:
                 continue
             if final and not self.report.interrupted and key[0] not in self._live:
                 continue  # its spec is gone: dropped (its files go, unless claimed)
             entries[key] = entry
-            if key[0] not in specs and key[0] in self.old_specs:
-                specs[key[0]] = self.old_specs[key[0]]
-        built = {spec for spec, _ in entries}
-        return list(entries.values()), {k: v for k, v in specs.items() if k in built}
+        specs = manifest.PackedSpecs()  # the records of the specs built, still packed
+        for spec in {spec for spec, _ in entries}:
+            for held in (self.spec_info, self.old_specs):
+                if spec in held:
+                    specs.put_packed(spec, held.packed(spec))
+                    break
+        return list(entries.values()), specs
 
     def _record(self, final: bool) -> None:
         # Rewritten after each job, unless writing it costs more than a fifth
@@ -319,7 +355,7 @@ class _Build:
             return
         entries, specs = self._merged(final)
         designs = self._designs if final else self.old_designs
-        manifest.write_if_changed(self.outdir / MANIFEST_NAME, manifest.text(self.spec_root, entries, specs, designs))
+        manifest.write_if_changed(self.outdir / MANIFEST_NAME, manifest.chunks(self.spec_root, entries, specs, designs))
         self._last_write = time.monotonic()
         self._write_cost_s = self._last_write - now
 
@@ -341,6 +377,6 @@ class _Build:
                 )
             self._write_cost_s = 0.0
             self._record(final=True)
-            text = manifest.text(self.spec_root, entries, specs, self._designs)
             failures = [(f, self._why.get(f, "")) for f in self.report.failed]
-            manifest.write_if_changed(self.outdir / INDEX_NAME, index_markdown(json.loads(text), failures=failures))
+            shown = {"spec_root": self.spec_root, "outputs": entries, "specs": specs}
+            manifest.write_if_changed(self.outdir / INDEX_NAME, (line + "\n" for line in index_lines(shown, failures=failures)))

@@ -26,7 +26,7 @@ import threading
 import time
 from abc import ABC, abstractmethod
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Iterator
 
@@ -34,6 +34,7 @@ from .. import backends
 from ..diagnostics import Diagnostic, SpecError
 from ..spec.limits import failure_text
 from ..output import Outputs
+from .index import display_info
 from .plan import Task, compile_task
 
 
@@ -47,6 +48,10 @@ class Result:
     warnings: list[Diagnostic] = field(default_factory=list)
     errors: list[Diagnostic] = field(default_factory=list)
     internal: str | None = None  # an unexpected exception, as text
+    # Compiling the spec (the same for each backend of it: the parent says them once).
+    spec_warnings: list[Diagnostic] = field(default_factory=list)
+    spec_errors: list[Diagnostic] = field(default_factory=list)
+    info: dict | None = None  # what the index shows of the display (index.display_info)
 
 
 # A build's scratch: inside OUTDIR, so that whatever a kill leaves behind
@@ -74,24 +79,80 @@ def scratch_folder(outdir: Path) -> str:
     return str(folder)
 
 
+def with_scratch(executor: "Executor | None", jobs: int | None, tasks: int, outdir: Path) -> "Executor":
+    """The executor of a build or verify of ``outdir`` (held under its lock), its scratch in OUTDIR's."""
+    folder = scratch_folder(outdir)
+    if executor is None:
+        return make_executor(jobs, tasks, folder)
+    use = getattr(executor, "use_scratch", None)
+    if use is not None:
+        use(folder)
+    return executor
+
+
+def _sweep_dead_jobs(folder: str) -> None:
+    """Scratch that jobs of dead processes left in a shared temporary folder
+    (a remote Dask worker's: OUTDIR is not there to hold it)."""
+    try:
+        names = [e.name for e in os.scandir(folder) if e.name.startswith(_JOB_PREFIX) and e.is_dir(follow_symlinks=False)]
+    except OSError:
+        return
+    for name in names:
+        pid = name[len(_JOB_PREFIX) :].split("-", 1)[0]
+        if not pid.isdigit() or int(pid) == os.getpid():
+            continue
+        try:
+            os.kill(int(pid), 0)
+            continue  # alive (or another user's): not ours to remove
+        except ProcessLookupError:
+            shutil.rmtree(os.path.join(folder, name), ignore_errors=True)
+        except OSError:
+            continue
+
+
+_JOB_PREFIX = "pldc-job-"
+
+
 def run_job(task: Task, scratch_root: str | None = None) -> Result:
     """Run one backend job in a private scratch folder; never raises (but on a signal).
 
     ``scratch_root``: where the scratch folder goes (a build passes OUTDIR's
-    own, so that a kill cannot leave it where no build looks).
+    own, so that a kill cannot leave it where no build looks).  Without one
+    (a remote cluster's worker) it goes in the temporary folder, named by
+    this process's pid, and what dead processes left there is removed first.
     """
     global _in_job
     result = Result(task)
     scratch = None
     _in_job = True  # before the folder exists: a SIGTERM from here on unwinds through the finally
     try:
-        scratch = Path(tempfile.mkdtemp(prefix="pldc-job-", dir=scratch_root))
+        if scratch_root is None:
+            _sweep_dead_jobs(tempfile.gettempdir())
         try:
-            display, source = compile_task(task)
+            scratch = Path(tempfile.mkdtemp(prefix=f"{_JOB_PREFIX}{os.getpid()}-", dir=scratch_root))
+        except OSError as e:  # a full disk or no inodes left in OUTDIR
+            out = Path(task.outdir or ".") / task.primary
+            result.errors = [Diagnostic(f"cannot write here: {e.strerror or e} (building {task.spec})", file=str(out))]
+            return result
+        try:
+            display, source, compiled = compile_task(task)
+            result.spec_warnings = [d if d.file else d.in_file(task.spec) for d in compiled]
+        except SpecError as e:
+            result.spec_errors = [d if d.file else d.in_file(task.spec) for d in e.diagnostics]
+            return result
+        except (RecursionError, MemoryError, OverflowError) as e:
+            result.spec_errors = [Diagnostic(failure_text(e), file=task.spec)]
+            return result
+        except Exception as e:  # a compiler bug must not stop the other jobs
+            result.internal = f"{type(e).__name__}: {e}"
+            return result
+        try:
+            if task.display is None:  # a build's task: the parent records what the index shows
+                result.info = display_info(display, source)
             job = backends.Job(display, Outputs(scratch / task.primary), task.options, source=source, quiet=True)
             written = backends.render(job, task.backend)
         except SpecError as e:
-            result.errors = [d if d.file else d.in_file(task.spec) for d in e.diagnostics]
+            result.errors = [_outside_scratch(d, scratch, task) for d in e.diagnostics]
             return result
         except (RecursionError, MemoryError, OverflowError) as e:
             result.errors = [Diagnostic(f"backend '{task.backend}': {failure_text(e)}", file=task.spec)]
@@ -116,6 +177,19 @@ def run_job(task: Task, scratch_root: str | None = None) -> Result:
             os._exit(128 + signal.SIGTERM)
 
 
+def _outside_scratch(d: Diagnostic, scratch: Path, task: Task) -> Diagnostic:
+    """A diagnostic about a file of the job's scratch (a full disk there) names
+    the output the user asked for in OUTDIR, and the spec it is built from."""
+    if not d.file:
+        return d.in_file(task.spec)
+    try:
+        rel = Path(d.file).relative_to(scratch)
+    except ValueError:
+        return d
+    out = Path(task.outdir) / rel if task.outdir else rel
+    return replace(d, file=str(out), message=f"{d.message} (building {task.spec})")
+
+
 class Executor(ABC):
     """Runs jobs; ``results()`` yields them as they finish.  Use as a context manager.
 
@@ -131,6 +205,10 @@ class Executor(ABC):
 
     def cancel(self) -> None:  # pragma: no cover - overridden
         pass
+
+    def use_scratch(self, folder: str) -> None:
+        """Where jobs keep their scratch: OUTDIR's own folder, given under its lock."""
+        self.scratch_root = folder
 
     def close(self) -> None:
         pass

@@ -11,7 +11,7 @@ import html
 import json
 import re
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Iterator, Sequence
 
 from .plan import MANIFEST_NAME
 
@@ -108,9 +108,9 @@ def _components_text(dot: Any) -> str:
     return "; ".join(axes) or "still"
 
 
-def index_markdown(
+def index_lines(
     manifest: dict[str, Any], link_prefix: str = "", heading: str = "#", first: Sequence[str] = (), failures: Sequence[tuple[str, str]] = ()
-) -> str:
+) -> Iterator[str]:
     """A Markdown gallery of a built library from its manifest.
 
     Each display: its SVG (if built), title, reference, description, time
@@ -125,7 +125,7 @@ def index_markdown(
         by_spec.setdefault(e["spec"], []).append(e)
     specs = manifest.get("specs", {})
     versions = sorted({e["compiler_version"] for e in manifest["outputs"]})
-    lines = [
+    yield from [
         f"{heading} Stimulus library",
         "",
         f"{len(by_spec)} displays from `{md_code(manifest['spec_root'])}`, built by pldc {md_text(', '.join(versions))}. "
@@ -145,28 +145,34 @@ def index_markdown(
         here = str(Path(spec).parent)
         if here != folder:
             folder = here
-            lines += ["", f"{heading}# {md_text(folder) if folder != '.' else 'Displays'}"]
-        lines += ["", f"{heading}## {md_text(info.get('title') or info['name'])}", ""]
+            yield from ["", f"{heading}# {md_text(folder) if folder != '.' else 'Displays'}"]
+        yield from ["", f"{heading}## {md_text(info.get('title') or info['name'])}", ""]
         svg = next((e["path"] for e in outs if e["backend"] == "svg"), None)
         if svg is not None:
             alt = html.escape(f"{info['name']}: trajectories", quote=True)
-            lines += [f'<img src="{html.escape(link_prefix + md_link(svg), quote=True)}" alt="{alt}" width="400">', ""]
+            yield from [f'<img src="{html.escape(link_prefix + md_link(svg), quote=True)}" alt="{alt}" width="400">', ""]
         if info.get("reference"):
-            lines += [f"*{md_text(info['reference'])}*", ""]
+            yield from [f"*{md_text(info['reference'])}*", ""]
         if info.get("description"):
-            lines += [md_text(info["description"]), ""]
-        lines += ["| | |", "|---|---|", f"| spec | `{md_code(spec)}` (`{md_code(info['name'])}`) |"]
+            yield from [md_text(info["description"]), ""]
+        yield from ["| | |", "|---|---|", f"| spec | `{md_code(spec)}` (`{md_code(info['name'])}`) |"]
         if "samples_per_cycle" in info:
-            lines.append(
+            yield (
                 f"| time base | {_num(info['samples_per_cycle'])} samples a cycle, {_num(info['cycles'])} cycles: "
                 f"{info['frames']} frames at {_num(info['frame_rate_hz'])} Hz |"
             )
         for dot in info.get("dots", []):
             cx, cy = dot["center"]
-            lines.append(f"| dot `{md_code(dot['name'])}` | at ({_num(cx)}, {_num(cy)}): `{md_code(dot['written'])}` |")
+            yield (f"| dot `{md_code(dot['name'])}` | at ({_num(cx)}, {_num(cy)}): `{md_code(dot['written'])}` |")
         links = ", ".join(f"[{md_text(e['backend'])}]({link_prefix}{md_link(e['path'])})" for e in outs)
-        lines.append(f"| outputs | {links} |")
+        yield (f"| outputs | {links} |")
     if failures:
-        lines += ["", f"{heading}# Not built", "", f"{len(failures)} output{'s' * (len(failures) != 1)} failed in the last build:", ""]
-        lines += [f"- `{md_code(what)}`: {md_text(why)}" if why else f"- `{md_code(what)}`" for what, why in failures]
-    return "\n".join(lines) + "\n"
+        yield from ["", f"{heading}# Not built", "", f"{len(failures)} output{'s' * (len(failures) != 1)} failed in the last build:", ""]
+        yield from [f"- `{md_code(what)}`: {md_text(why)}" if why else f"- `{md_code(what)}`" for what, why in failures]
+
+
+def index_markdown(
+    manifest: dict[str, Any], link_prefix: str = "", heading: str = "#", first: Sequence[str] = (), failures: Sequence[tuple[str, str]] = ()
+) -> str:
+    """A Markdown gallery of a built library from its manifest (`index_lines`, joined)."""
+    return "".join(line + "\n" for line in index_lines(manifest, link_prefix, heading, first, failures))

@@ -12,8 +12,11 @@ missing.  Sorted keys and entries: equal builds give equal bytes.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
+import zlib
+from collections.abc import Iterator, Mapping, MutableMapping
 from pathlib import Path, PurePosixPath
 from typing import Any, Iterable
 
@@ -136,35 +139,128 @@ def read(outdir: Path) -> dict[str, Any] | None:
     return doc
 
 
-def text(spec_root: str, entries: Iterable[dict[str, Any]], specs: dict[str, Any] | None = None, designs: dict[str, Any] | None = None) -> str:
+def text(spec_root: str, entries: Iterable[dict[str, Any]], specs: Mapping[str, Any] | None = None, designs: dict[str, Any] | None = None) -> str:
     """The manifest's JSON text: sorted keys and entries, so equal builds give equal bytes.
 
     ``specs`` maps each spec to what the index shows of its display (title,
     reference, time base, dots as written), so that the index can be written
     without parsing a spec that did not change.
     """
-    data = {
-        "pointlight_manifest": MANIFEST_FORMAT,
-        "spec_root": spec_root,
-        "outputs": sorted(entries, key=lambda e: (e["spec"], e["backend"])),
-        "specs": dict(sorted((specs or {}).items())),
-    }
+    return "".join(chunks(spec_root, entries, specs, designs))
+
+
+def chunks(spec_root: str, entries: Iterable[dict[str, Any]], specs: Mapping[str, Any] | None = None, designs: dict[str, Any] | None = None) -> Iterator[str]:
+    """`text` in pieces, an entry at a time: a library's manifest is written
+    without its whole text (or its specs' display records, see `PackedSpecs`)
+    in memory at once.  The bytes are those of ``json.dumps(indent=2, sort_keys=True)``."""
+    top: dict[str, Any] = {"pointlight_manifest": MANIFEST_FORMAT, "spec_root": spec_root, "outputs": None, "specs": None}
     if designs:  # each design's conditions files (design/build.py)
-        data["designs"] = designs
-    return json.dumps(data, indent=2, sort_keys=True, ensure_ascii=False) + "\n"
+        top["designs"] = designs
+    specs = specs or {}
+    yield "{"
+    for i, key in enumerate(sorted(top)):
+        yield ("," if i else "") + "\n  " + _dumps(key) + ": "
+        if key == "outputs":
+            yield from _array(sorted(entries, key=lambda e: (e["spec"], e["backend"])))
+        elif key == "specs":
+            yield from _object((k, specs[k]) for k in sorted(specs))
+        else:
+            yield _nested(top[key])
+    yield "\n}\n"
 
 
-def write_if_changed(path: Path, content: str) -> None:
-    """Atomically replace ``path`` by ``content``; a build that did nothing leaves bytes and mtime alone."""
-    try:
-        if path.is_file() and not path.is_symlink() and path.read_text(encoding="utf-8") == content:
-            return
-    except (OSError, UnicodeDecodeError):
-        pass
+def _dumps(value: Any) -> str:
+    return json.dumps(value, indent=2, sort_keys=True, ensure_ascii=False)
+
+
+def _nested(value: Any) -> str:
+    # A value at depth 1 of the top object: its inner lines indented once more
+    # (a JSON string holds no raw newline, so every newline is layout).
+    return _dumps(value).replace("\n", "\n  ")
+
+
+def _array(items: Iterable[Any]) -> Iterator[str]:
+    empty = True
+    for item in items:
+        yield ("[" if empty else ",") + "\n    " + _dumps(item).replace("\n", "\n    ")
+        empty = False
+    yield "[]" if empty else "\n  ]"
+
+
+def _object(pairs: Iterable[tuple[str, Any]]) -> Iterator[str]:
+    empty = True
+    for key, value in pairs:
+        yield ("{" if empty else ",") + "\n    " + _dumps(key) + ": " + _dumps(value).replace("\n", "\n    ")
+        empty = False
+    yield "{}" if empty else "\n  }"
+
+
+class PackedSpecs(MutableMapping):
+    """Each spec's display record (``specs`` of the manifest) kept as compressed
+    JSON: a build's parent holds a library's records in a fraction of the
+    memory their dicts take (a spec of 100 dots: 9 kB of JSON, 50 kB as dicts)."""
+
+    def __init__(self, items: Mapping[str, Any] | None = None):
+        self._packed: dict[str, bytes] = {}
+        for key, value in (items or {}).items():
+            self[key] = value
+
+    def __getitem__(self, key: str) -> Any:
+        return json.loads(zlib.decompress(self._packed[key]))
+
+    def __setitem__(self, key: str, value: Any) -> None:
+        self._packed[key] = zlib.compress(json.dumps(value, sort_keys=True, separators=(",", ":"), ensure_ascii=False).encode("utf-8"))
+
+    def __delitem__(self, key: str) -> None:
+        del self._packed[key]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._packed)
+
+    def __len__(self) -> int:
+        return len(self._packed)
+
+    def packed(self, key: str) -> bytes:
+        return self._packed[key]
+
+    def put_packed(self, key: str, data: bytes) -> None:
+        self._packed[key] = data
+
+
+def write_if_changed(path: Path, content: str | Iterable[str]) -> None:
+    """Atomically replace ``path`` by ``content`` (a text, or its pieces); a
+    build that did nothing leaves bytes and mtime alone."""
+    pieces = [content] if isinstance(content, str) else content
+    old = _sha256_of(path)
+    h = hashlib.sha256()
     # A file of OUTDIR's own: a link planted at its name is replaced, not followed.
     outputs = Outputs(path, follow_links=False)
-    with outputs, outputs.open() as f:
-        f.write(content.encode("utf-8"))
+    try:
+        with outputs.open() as f:
+            for piece in pieces:
+                data = piece.encode("utf-8")
+                h.update(data)
+                f.write(data)
+        if old is not None and h.hexdigest() == old:
+            outputs.discard()
+        else:
+            outputs.commit()
+    except BaseException:
+        outputs.discard()
+        raise
+
+
+def _sha256_of(path: Path) -> str | None:
+    try:
+        if path.is_symlink() or not path.is_file():
+            return None
+        h = hashlib.sha256()
+        with open(path, "rb") as f:
+            for block in iter(lambda: f.read(1 << 20), b""):
+                h.update(block)
+        return h.hexdigest()
+    except OSError:
+        return None
 
 
 def files_intact(outdir: Path, entry: dict[str, Any]) -> bool:

@@ -133,6 +133,7 @@ class Task:
     options: argparse.Namespace
     spec_path: str | None = None
     spec_sha256: str | None = None
+    outdir: str | None = None  # OUTDIR as the user named it: messages name the output there, not the scratch
 
     @property
     def sha256(self) -> str | None:
@@ -154,17 +155,37 @@ def task_source(task: Task) -> Any:
     return source
 
 
-def compile_task(task: Task) -> tuple[Any, Any]:
-    """(display, source) of a task: its own IR, or its spec compiled here (in the worker)."""
+def compile_task(task: Task) -> tuple[Any, Any, list[Diagnostic]]:
+    """(display, source, warnings) of a task: its own IR, or its spec compiled here (in the worker)."""
     if task.display is not None:
-        return task.display, task.source
+        return task.display, task.source, []
     from ..compiler.document import compile_document
     from ..spec.parser import parse_document
 
     source = task_source(task)
     with guarded(task.spec):
-        display, _ = compile_document(parse_document(source), source.path)
-    return display, source
+        display, warnings = compile_document(parse_document(source), source.path)
+    if primary_path(task.spec, display.name, task.backend) != task.primary:
+        raise SpecError(Diagnostic("the spec changed during the build (its display's name differs from the one planned)", file=task.spec, hint="build again"))
+    return display, source, list(warnings)
+
+
+def display_name(item: Any, data: bytes | None = None) -> str | None:
+    """The display name of a library input, from its parsed spec (not compiled:
+    the worker does that); None if it is not a valid name (the worker says why)."""
+    import re
+
+    from ..spec.parser import Source, parse_document
+    from ..spec.schema import NAME_PATTERN
+
+    if item.condition is not None:
+        doc = item.condition.document
+    else:
+        with guarded(str(item.path)):
+            doc = parse_document(Source(str(item.path), item.read() if data is None else data))
+    meta = doc.get("display") if isinstance(doc, dict) else None
+    name = meta.get("name") if isinstance(meta, dict) else None
+    return name if isinstance(name, str) and re.match(NAME_PATTERN, name) else None
 
 
 def load(path: Path, rel: str | None = None) -> tuple[Any, Any, list[Diagnostic]]:

@@ -7,6 +7,7 @@ come back as bytes; nothing is written into OUTDIR.
 
 from __future__ import annotations
 
+import hashlib
 import os
 import tempfile
 from dataclasses import dataclass, field
@@ -18,10 +19,11 @@ from ..design import build as design_build
 from .._version import __version__
 from ..diagnostics import Diagnostic, SpecError
 from ..progress import Progress
+from ..spec.parser import Source
 from . import manifest
-from .executors import Executor, Result, make_executor, scratch_folder, sweep_scratch
+from .executors import Executor, Result, sweep_scratch, with_scratch
 from .lock import OutdirLock
-from .plan import MANIFEST_NAME, Task, compiler_sha256, discover, load_item, options_json, sha256_file
+from .plan import MANIFEST_NAME, Task, compiler_sha256, discover, options_json, sha256_file
 
 # Backends whose bytes may legitimately differ between two identical builds;
 # for these, verify compares what a viewer sees (decoded frames).
@@ -88,44 +90,50 @@ def verify(
             for item in inputs:
                 if item.rel not in built_specs and config.backends_for(item.rel, None):  # a spec its folder builds with nothing is not missing
                     report.problems.append(f"{root / item.rel}: error: spec not built (not in {outdir / MANIFEST_NAME})")
-        tasks = _rebuild_tasks(entries, root, report)
-        results: list[Result] = []
-        with Progress(len(tasks), "verify", enabled=progress and bool(tasks)) as bar:
-            with executor or make_executor(jobs, len(tasks), scratch_folder(outdir)) as ex:
-                for t in tasks:
-                    ex.submit(t)
-                for r in ex.results():
-                    results.append(r)
-                    bar.update()
-        sweep_scratch(outdir)
+        tasks = _rebuild_tasks(entries, root, outdir, report)
         by_key = {(e["spec"], e["backend"]): e for e in entries}
-        for result in sorted(results, key=lambda r: (r.task.spec, r.task.backend)):
-            _compare(result, by_key[(result.task.spec, result.task.backend)], outdir, report)
+        # Compared as they come, their bytes dropped: the parent holds what it says, not the outputs.
+        found: dict[tuple[str, str], VerifyReport] = {}
+        with Progress(len(tasks), "verify", enabled=progress and bool(tasks)) as bar:
+            try:
+                with with_scratch(executor, jobs, len(tasks), outdir) as ex:
+                    for t in tasks:
+                        ex.submit(t)
+                    for r in ex.results():
+                        key = (r.task.spec, r.task.backend)
+                        found[key] = VerifyReport()
+                        _compare(r, by_key[key], outdir, found[key])
+                        bar.update()
+            finally:
+                sweep_scratch(outdir)
+        for key in sorted(found):
+            report.problems.extend(found[key].problems)
+            report.notes.extend(found[key].notes)
     return report
 
 
-def _rebuild_tasks(entries: list[dict[str, Any]], root: Path, report: VerifyReport) -> list[Task]:
+def _rebuild_tasks(entries: list[dict[str, Any]], root: Path, outdir: Path, report: VerifyReport) -> list[Task]:
+    """A task for each entry, with no IR: the workers compile (the parent reads and hashes each spec)."""
     tasks = []
-    loaded: dict[str, Any] = {}
     other_compiler: set[str] = set()
-    for entry in entries:
-        spec = entry["spec"]
-        spec_path = root / spec
-        if spec not in loaded:
-            loaded[spec] = None
+    design: tuple[str | None, dict[str, Any]] = (None, {})  # the last design read, its inputs by name
+    spec, planned = None, None  # the last spec read: (item, SHA-256), or None if it could not be
+    for entry in sorted(entries, key=lambda e: (e["spec"], e["backend"])):
+        spec_path = root / entry["spec"]
+        if entry["spec"] != spec:
+            spec, planned = entry["spec"], None
             try:
-                item = design_build.load_input(root, spec) if manifest.relative_ok(spec) else None
+                item, design = _input(root, spec, design)
                 if item is None:
                     report.problems.append(f"{spec_path}: error: spec is gone; its outputs cannot be rebuilt")
                     continue
-                display, source, _ = load_item(item)
-                loaded[spec] = (display, source)
+                planned = (item, hashlib.sha256(item.read()).hexdigest())
             except SpecError as e:
                 report.problems.extend(f"{d}" for d in e.diagnostics)
-        if loaded[spec] is None:
+        if planned is None:
             continue
-        display, source = loaded[spec]
-        if getattr(source, "sha256", None) != entry.get("spec_sha256"):
+        item, sha = planned
+        if sha != entry.get("spec_sha256"):
             report.problems.append(f"{spec_path}: error: spec changed since the build (SHA-256 differs from the manifest)")
             continue
         if (entry["compiler_version"], entry.get("compiler_sha256")) != (__version__, compiler_sha256()):
@@ -146,7 +154,8 @@ def _rebuild_tasks(entries: list[dict[str, Any]], root: Path, report: VerifyRepo
             except SpecError as e:
                 report.problems.append(f"{entry['path']}: error: cannot rebuild with the recorded options: {e}")
                 continue
-        tasks.append(Task(spec, name, entry["key"], entry["path"], display, source, options))
+        source = Source(spec, item.data) if item.condition is not None else None
+        tasks.append(Task(spec, name, entry["key"], entry["path"], None, source, options, spec_path=str(item.path), spec_sha256=sha, outdir=str(outdir)))
     if other_compiler:
         # Not a failure in itself: what counts is whether the bytes still match.
         report.notes.append(
@@ -155,10 +164,28 @@ def _rebuild_tasks(entries: list[dict[str, Any]], root: Path, report: VerifyRepo
     return tasks
 
 
+def _input(root: Path, spec: str, design: tuple[str | None, dict[str, Any]]) -> tuple[Any, tuple[str | None, dict[str, Any]]]:
+    """The library input ``spec`` (None if gone), and the design last read (its conditions, read once)."""
+    if not manifest.relative_ok(spec):
+        return None, design
+    if not design_build.is_condition(spec):
+        return design_build.load_input(root, spec), design
+    design_rel = spec.split(design_build.SEPARATOR, 1)[0]
+    if design[0] != design_rel:
+        path = root / design_rel
+        if not os.path.lexists(path):
+            return None, (design_rel, {})
+        inputs, errors, _ = design_build.library_inputs(root, [path])
+        design = (design_rel, errors or {i.rel: i for i in inputs})
+    if isinstance(design[1], list):  # the design does not load: said for each of its entries, read once
+        raise SpecError(design[1])
+    return design[1].get(spec), design
+
+
 def _compare(result: Result, entry: dict[str, Any], outdir: Path, report: VerifyReport) -> None:
     t = result.task
-    if result.internal or result.errors:
-        why = result.internal or "; ".join(str(d) for d in result.errors)
+    if result.internal or result.errors or result.spec_errors:
+        why = result.internal or "; ".join(str(d) for d in [*result.spec_errors, *result.errors])
         report.problems.append(f"{outdir / t.primary}: error: rebuild failed: {why}")
         return
     for rel in sorted(set(entry["files"]) | set(result.files)):
