@@ -328,22 +328,30 @@ def test_a_hostile_tfs_header_is_a_message(tmp_path, line):
 
 _LIMITED_BUILD = """
 import os, resource, sys
-from pointlight_dsl import cli
-import pointlight_dsl.build.engine, pointlight_dsl.build.executors, concurrent.futures.process, numpy
 def vm():
     for line in open("/proc/self/status"):
         if line.startswith("VmSize"):
             return int(line.split()[1]) * 1024
-limit = vm() + int(sys.argv[1])
-resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
-sys.exit(cli.main(["build", "lib", "--out", "out", "-b", "csv", "-j", "2"]))
+if __name__ == "__main__":  # Dask's workers are spawned: they import this file
+    from pointlight_dsl import cli
+    import pointlight_dsl.build.engine, pointlight_dsl.build.executors, concurrent.futures.process, numpy
+    if sys.argv[2] == "--dask":
+        import distributed, pointlight_dsl.build.cluster
+    limit = vm() + int(sys.argv[1])
+    resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+    sys.exit(cli.main(["build", "lib", "--out", "out", "-b", "csv", *sys.argv[2:]]))
 """
 
 
-@pytest.mark.parametrize("margin", [0, 1 << 20, 4 << 20, 16 << 20])
-def test_a_build_out_of_threads_or_memory_names_its_specs(tmp_path, margin):
+@pytest.mark.parametrize(
+    "workers, margin",
+    [(["-j", "2"], m) for m in (0, 1 << 20, 4 << 20, 16 << 20)] + [(["--dask", "local:2"], m) for m in (0, 16 << 20, 64 << 20, 256 << 20)],
+    ids=lambda v: "-".join(v) if isinstance(v, list) else f"{v >> 20}MB",
+)
+def test_a_build_out_of_threads_or_memory_names_its_specs(tmp_path, workers, margin):
     """The address space is capped just above what the process holds once
-    pldc is imported: reading, starting the pool's threads or its workers fails."""
+    pldc is imported: reading, starting the pool's threads or its workers (or
+    a local Dask cluster's scheduler and nannies) fails."""
     import os
     import subprocess
     import sys
@@ -351,13 +359,17 @@ def test_a_build_out_of_threads_or_memory_names_its_specs(tmp_path, margin):
     (tmp_path / "lib").mkdir()
     for name in ("a", "b"):
         (tmp_path / "lib" / f"{name}.toml").write_text(f'pointlight = 1\n[display]\nname = "{name}"\nsamples_per_cycle = 10\ncycles = 1\n[[dot]]\nmotion = "circle(r=40)"\n')
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
-    r = subprocess.run([sys.executable, "-c", _LIMITED_BUILD, str(margin)], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120)
+    (tmp_path / "limited.py").write_text(_LIMITED_BUILD)
+    env = dict(os.environ, PYTHONPATH=str(ROOT), TMPDIR=str(tmp_path))
+    r = subprocess.run([sys.executable, "limited.py", str(margin), *workers], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
     assert r.returncode in (0, 2), r.stderr
     assert "Traceback" not in r.stderr and "internal error" not in r.stderr, r.stderr
     if r.returncode == 2:
         problems = [line for line in r.stderr.splitlines() if ": error: " in line]
-        assert problems and all(line.startswith(("lib/a.toml", "lib/b.toml")) for line in problems), r.stderr
+        # Each spec named; a cluster that could not start at all has no spec to name, only itself.
+        cluster = "pldc build: error: the local Dask cluster of 2 workers could not start: "
+        assert problems and all(line.startswith(("lib/a.toml", "lib/b.toml", cluster)) for line in problems), r.stderr
+    assert not (tmp_path / "out" / ".pldc-scratch").exists()
 
 
 # --------------------------------------------------------------------------

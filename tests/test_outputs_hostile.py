@@ -202,8 +202,11 @@ def test_a_full_disk_during_a_build_fails_that_job_and_keeps_the_rest(tmp_path, 
     err = capsys.readouterr().err
     want = "needs 518.3 kB, and the disk has" if free_space == "known" else "no space left on the device after"
     # The job's scratch lives in OUTDIR (so a killed build leaves none behind): it
-    # meets the full disk first, and says so before anything reaches big.csv.
-    assert "big.csv: error: " in err and ("disk has" in err or "no space left" in err), err
+    # meets the full disk first, and says so before anything reaches big.csv --
+    # naming the output asked for and its spec, never the scratch.
+    (line,) = [l for l in err.splitlines() if ": error: " in l]
+    assert line.startswith(f"{out / 'big.csv'}: error: ") and ("disk has" in line or "no space left" in line), err
+    assert f"building big.toml" in line and ".pldc-scratch" not in err, err
     assert (out / "small.csv").is_file() and not (out / "big.csv").exists()
     assert no_temporaries(tiny_disk)
 

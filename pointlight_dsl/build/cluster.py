@@ -37,7 +37,7 @@ import uuid
 from typing import Iterator
 
 from ..diagnostics import Diagnostic, SpecError
-from .executors import Executor, Result, run_job
+from .executors import Executor, Result, _starved, run_job
 from .plan import Task, compiler_sha256
 
 CONNECT_TIMEOUT_S = 10
@@ -71,6 +71,7 @@ class DaskExecutor(Executor):
         self._cluster = None
         self._client = None
         self._futures: dict = {}
+        self._refused: list[Result] = []
         self._workers: int | None = None
         # A scratch folder on this machine (OUTDIR's, given by use_scratch):
         # only a local:N cluster's workers can see it.
@@ -126,7 +127,7 @@ class DaskExecutor(Executor):
                     processes=True,
                     threads_per_worker=1,
                     dashboard_address=None,
-                    silence_logs=logging.ERROR,
+                    silence_logs=logging.CRITICAL,  # its failures are ours to say, in one line
                     local_directory=local_directory,
                 )
             return distributed.Client(self._cluster, timeout=CONNECT_TIMEOUT_S)
@@ -178,22 +179,34 @@ class DaskExecutor(Executor):
             )
 
     def submit(self, task: Task) -> None:
-        if task.display is None and task.source is None:
-            # No shared file system: the spec's bytes travel with the task.
+        sent = task
+        if task.display is None and task.source is None and self._workers is None:
+            # No shared file system: the spec's bytes travel with the task (a
+            # local cluster's workers read the file, so that the scheduler, in
+            # this process, does not hold a library's bytes).
             from dataclasses import replace
 
             from .plan import task_source
 
             try:
-                task = replace(task, source=task_source(task))
+                sent = replace(task, source=task_source(task))
             except SpecError:
                 pass  # the worker reports it, naming the spec
+        if self._refused:  # the client could not take a job: neither can it take the next
+            self._refused.append(_starved(task, self._refused[0].errors[0].message.split("(", 1)[-1].rstrip(")")))
+            return
         key = f"pldc-{task.backend}-{task.key[:16]}-{uuid.uuid4().hex[:8]}"
-        future = self.client.submit(run_job, task, self.scratch_root, key=key, pure=False, retries=RETRIES)
-        self._futures[future] = task
+        try:
+            future = self.client.submit(run_job, sent, self.scratch_root, key=key, pure=False, retries=RETRIES)
+        except (RuntimeError, MemoryError, OSError) as e:  # "can't start new thread": out of threads or memory
+            self._refused.append(_starved(task, f"{type(e).__name__}: {e}"))
+            return
+        self._futures[future] = task  # without the bytes: the parent keeps keys
 
     def results(self) -> Iterator[Result]:
         distributed = _distributed()
+        while self._refused:
+            yield self._refused.pop(0)
         for future in distributed.as_completed(list(self._futures)):
             task = self._futures.pop(future, None)
             if task is None:  # cancelled meanwhile
@@ -210,6 +223,11 @@ class DaskExecutor(Executor):
                         )
                     ],
                 )
+            except (MemoryError, RuntimeError) as e:
+                if isinstance(e, RuntimeError) and "thread" not in str(e):
+                    yield Result(task, internal=f"on the Dask cluster: {type(e).__name__}: {e}")
+                else:  # the scheduler or a worker out of threads or memory: that spec's diagnostic
+                    yield _starved(task, f"{type(e).__name__}: {e}")
             except Exception as e:
                 yield Result(task, internal=f"on the Dask cluster: {type(e).__name__}: {e}")
 

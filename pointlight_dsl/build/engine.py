@@ -264,7 +264,7 @@ class _Build:
             try:
                 self._write(result)
             except SpecError as e:
-                errors.extend(e.diagnostics)
+                errors.extend(d if t.spec in d.message else replace(d, message=f"{d.message} (building {t.spec})") for d in e.diagnostics)
         if errors:
             report.failed.append(f"{t.spec} ({t.backend})")
             self._why[f"{t.spec} ({t.backend})"] = f"{errors[0].message}; {errors[0].hint}" if errors[0].hint else errors[0].message
@@ -324,7 +324,7 @@ class _Build:
         need = sum(len(d) for d in result.data.values())
         free = free_bytes(targets[result.task.primary])
         if free is not None and need > free:
-            raise SpecError(Diagnostic(f"needs {human_bytes(need)}, and the disk has {human_bytes(free)} free", file=str(targets[result.task.primary])))
+            raise SpecError(Diagnostic(f"needs {human_bytes(need)}, and the disk has {human_bytes(free)} free (building {result.task.spec})", file=str(targets[result.task.primary])))
         outputs = Outputs(targets[result.task.primary], follow_links=False)
         with outputs:
             for rel, data in result.data.items():
