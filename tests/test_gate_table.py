@@ -99,6 +99,11 @@ ROWS: dict[str, Row] = {
         lambda i, o: ["fit", str(i["recording"]), "-q", "-o", str(o.parent / "fitted.toml"), "--report", str(o)],
         "file",
     ),
+    "fit-plot": Row(
+        {"recording": "rec.csv"},
+        lambda i, o: ["fit", str(i["recording"]), "-q", "-o", str(o.parent / "fitted.toml"), "--plot", str(o)],
+        "file",
+    ),
     "design": Row({"design": "d.toml", "base": "base.toml"}, lambda i, o: ["design", str(i["design"]), "-q", "--out", str(o)], "folder", member="conditions.csv"),
     "jspsych": Row(
         {"spec": "s.toml", "conditions": "conditions.json"},
@@ -116,11 +121,66 @@ ROWS: dict[str, Row] = {
 NO_FILES = {"macros", "backends", "schema", "models", "manipulations"}
 
 
+# File arguments of a command (from its --help) that no row above exercises, and why.
+ELSEWHERE = {
+    ("fit", "--map"): "a marker map: read through the same input door; FIFO and /dev/zero maps in tests/test_gate_regressions.py and tests/hostile",
+    ("verify", "--specs"): "a folder searched like build's DIR (only regular files are specs): the build row's input cases",
+    ("gallery", "--build"): "a built OUTDIR whose manifest is read through the input door: the verify row's",
+    ("jspsych", "--jspsych"): "where the page loads jsPsych from (a URL, or a path written into the page, escaped)",
+}
+# A metavar that names a file or a folder (the rest are numbers, names, choices).
+_FILE_WORDS = ("OUT", "DIR", "FILE", "SPEC", "spec", "deck", "STREAM", "design", "recording", "PATH", "SITE")
+
+
+def _help(*argv: str) -> str:
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    r = subprocess.run([sys.executable, "-m", "pointlight_dsl", *argv, "--help"], cwd=REPO, env=env, capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    return r.stdout
+
+
+def _command_of(row: str) -> str:
+    return max((c for c in cli.COMMANDS if row == c or row.startswith(c + "-")), key=len)
+
+
+def _file_arguments(usage: str) -> set[str]:
+    """The options (by their first spelling) and positionals of a usage line that take a file or folder."""
+    import re
+
+    found = set()
+    for option, metavar in re.findall(r"\[?(-{1,2}[\w-]+) ([A-Z][\w.,|:-]*|[a-z]+(?:\.\.\.)?)\]?", usage):
+        if any(w in metavar for w in _FILE_WORDS):
+            found.add(option)
+    return found
+
+
 def test_every_command_has_a_row():
-    rows = {name.split("-mp4")[0].split("-report")[0] for name in ROWS} | {"compile"}
-    missing = set(cli.COMMANDS) - NO_FILES - rows
+    """Against what `pldc --help` lists (not the code's table): each command has a
+    row, or takes no file at all; each file option of a command is in one of its
+    rows' argv, or in ELSEWHERE with where it is covered."""
+    import re
+
+    listed = re.findall(r"^  ([a-z][a-z-]+) +\S", _help().split("commands:", 1)[1], flags=re.M)
+    assert set(listed) == set(cli.COMMANDS), "pldc --help and the CLI's table disagree"
+    rows = {_command_of(name) for name in ROWS}
+    missing = set(listed) - NO_FILES - rows
     assert not missing, f"commands without a row in the gate table: {sorted(missing)}"
-    assert not (NO_FILES - set(cli.COMMANDS)), "NO_FILES names a command that is gone"
+    assert not (NO_FILES - set(listed)), "NO_FILES names a command that is gone"
+    for command in NO_FILES:
+        usage = " ".join(_help(command).split("\n\n", 1)[0].split())
+        assert not re.findall(r"-[\w-]+ [A-Z]", usage) and not _file_arguments(usage), f"pldc {command} now takes arguments: {usage}"
+    for command in sorted(rows):
+        usage = " ".join(_help(command).split("\n\n", 1)[0].split())
+        words = {w for name, row in ROWS.items() if _command_of(name) == command for w in row.argv(_Every(), Path("out"))}
+        uncovered = {o for o in _file_arguments(usage) if o not in words and (command, o) not in ELSEWHERE}
+        assert not uncovered, f"pldc {command}: file options no row exercises: {sorted(uncovered)} (add a row, or say where in ELSEWHERE)"
+
+
+class _Every(dict):
+    """Any input name a row asks for: a path (the argv is only read for its option words)."""
+
+    def __missing__(self, key: str) -> Path:
+        return Path("in") / key
 
 
 @pytest.fixture(scope="module")
@@ -149,7 +209,7 @@ def _setup(made: Path, tmp: Path, row: Row) -> dict[str, Path]:
 
 def _default_output(tmp: Path, row: Row, command: str) -> Path:
     suffix = {"compile": ".csv", "compile-pascal": ".pas", "compile-basic": ".bas", "ir": ".json", "expand": ".toml", "methods": ".md",
-              "import-basic": ".toml", "fit": ".toml", "fit-report": ".json", "terak-replay-mp4": ".mp4"}.get(command, "")
+              "import-basic": ".toml", "fit": ".toml", "fit-report": ".json", "fit-plot": ".svg", "terak-replay-mp4": ".mp4"}.get(command, "")
     return tmp / ("out" + suffix)
 
 

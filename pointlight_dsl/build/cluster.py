@@ -72,6 +72,7 @@ class DaskExecutor(Executor):
         self._client = None
         self._futures: dict = {}
         self._refused: list[Result] = []
+        self._completed = None  # distributed.as_completed, while results are taken
         self._workers: int | None = None
         # A scratch folder on this machine (OUTDIR's, given by use_scratch):
         # only a local:N cluster's workers can see it.
@@ -202,12 +203,30 @@ class DaskExecutor(Executor):
             self._refused.append(_starved(task, f"{type(e).__name__}: {e}"))
             return
         self._futures[future] = task  # without the bytes: the parent keeps keys
+        if self._completed is not None:
+            self._completed.add(future)
+
+    @property
+    def slots(self) -> int:
+        """Jobs the cluster runs at once (its workers' threads)."""
+        if self._workers is not None:
+            return self._workers
+        try:
+            return max(1, sum(self.client.nthreads().values()))
+        except Exception:
+            return 32
 
     def results(self) -> Iterator[Result]:
         distributed = _distributed()
-        while self._refused:
-            yield self._refused.pop(0)
-        for future in distributed.as_completed(list(self._futures)):
+        # Jobs submitted while results are taken join the same stream.
+        self._completed = distributed.as_completed(list(self._futures))
+        while True:
+            if self._refused:
+                yield self._refused.pop(0)
+                continue
+            if self._completed.is_empty():
+                break
+            future = next(self._completed)
             task = self._futures.pop(future, None)
             if task is None:  # cancelled meanwhile
                 continue

@@ -27,7 +27,7 @@ from ..spec.parser import Source
 from . import manifest, plan
 from .config import BuildConfig
 from .config import load as load_config
-from .executors import Executor, Result, sweep_scratch, with_scratch
+from .executors import Executor, Result, run_all, sweep_scratch, with_scratch
 from .index import index_lines
 from .lock import OutdirLock
 from .report import BuildReport
@@ -135,9 +135,7 @@ class _Build:
                 # Scratch inside OUTDIR: what a kill left there was removed above; what this build leaves, below.
                 executor = with_scratch(executor, jobs, len(tasks), self.outdir)
                 with executor:
-                    for t in tasks:
-                        executor.submit(t)
-                    for result in executor.results():
+                    for result in run_all(executor, tasks):
                         self._take(result)
                         done += 1
                         bar.update()

@@ -17,6 +17,7 @@ and remove their scratch folder on the way out.
 from __future__ import annotations
 
 import hashlib
+import itertools
 import os
 import shutil
 import signal
@@ -238,6 +239,8 @@ def worker_count(jobs: int | None, tasks: int) -> int:
 class InProcessExecutor(Executor):
     """-j 1: jobs run one by one in this process, when ``results()`` asks."""
 
+    slots = 1
+
     def __init__(self, scratch_root: str | None = None) -> None:
         self._queue: list[Task] = []
         self.scratch_root = scratch_root
@@ -257,7 +260,7 @@ class LocalExecutor(Executor):
     """A pool of worker processes on this machine (``pldc build -j N``)."""
 
     def __init__(self, workers: int, scratch_root: str | None = None):
-        self.workers = workers
+        self.workers = self.slots = workers
         self.scratch_root = scratch_root
         self._pool = ProcessPoolExecutor(max_workers=workers, initializer=_worker_setup, initargs=(os.getpid(),))
         self._futures: dict[Future, Task] = {}
@@ -274,9 +277,10 @@ class LocalExecutor(Executor):
             self._refused.append(_starved(task, f"{type(e).__name__}: {e}"))
 
     def results(self) -> Iterator[Result]:
-        while self._refused:
-            yield self._refused.pop(0)
-        while self._futures:
+        while self._refused or self._futures:
+            if self._refused:  # jobs submitted while results are taken may be refused too
+                yield self._refused.pop(0)
+                continue
             # With a timeout: a pool whose own thread died (it could not start
             # the thread that feeds the workers) would never finish a job.
             done, _ = wait(list(self._futures), timeout=1.0, return_when=FIRST_COMPLETED)
@@ -413,6 +417,22 @@ def _exit_on_term(signum, frame) -> None:
     # Encoder kills ffmpeg, the scratch folder goes.
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     sys.exit(128 + signum)
+
+
+def run_all(executor: "Executor", tasks: list[Task]) -> Iterator[Result]:
+    """Each task's result as it finishes, with only a few more jobs submitted
+    than the executor runs at once: finished results do not pile up in the
+    parent while it writes, and a library's jobs are keys in a list until
+    their turn (docs/security.md, builds in bounded memory)."""
+    window = 2 * (getattr(executor, "slots", None) or 32) + 2
+    todo = iter(tasks)
+    for t in itertools.islice(todo, window):
+        executor.submit(t)
+    for result in executor.results():
+        yield result
+        t = next(todo, None)
+        if t is not None:
+            executor.submit(t)
 
 
 def make_executor(jobs: int | None, tasks: int, scratch_root: str | None = None) -> Executor:

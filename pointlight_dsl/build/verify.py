@@ -21,7 +21,7 @@ from ..diagnostics import Diagnostic, SpecError
 from ..progress import Progress
 from ..spec.parser import Source
 from . import manifest
-from .executors import Executor, Result, sweep_scratch, with_scratch
+from .executors import Executor, Result, run_all, sweep_scratch, with_scratch
 from .lock import OutdirLock
 from .plan import MANIFEST_NAME, Task, compiler_sha256, discover, options_json, sha256_file
 
@@ -97,9 +97,7 @@ def verify(
         with Progress(len(tasks), "verify", enabled=progress and bool(tasks)) as bar:
             try:
                 with with_scratch(executor, jobs, len(tasks), outdir) as ex:
-                    for t in tasks:
-                        ex.submit(t)
-                    for r in ex.results():
+                    for r in run_all(ex, tasks):
                         key = (r.task.spec, r.task.backend)
                         found[key] = VerifyReport()
                         _compare(r, by_key[key], outdir, found[key])
