@@ -2,11 +2,15 @@
 
 `DaskExecutor` is the build's `Executor` interface on ``dask.distributed``.
 Each job is `run_job`, as in a local build: the scheduler sends a worker the
-pickled `Task` (the compiled IR, the backend's options, the spec's name and
-hash: no paths to read), the worker compiles in a private scratch folder and
+pickled `Task` (the spec's bytes, name and hash and the backend's options:
+no paths to read), the worker compiles in a private scratch folder and
 sends back the files' bytes and SHA-256s.  The client alone writes files
 into OUTDIR and alone owns the manifest, so the workers need no shared file
 system and a cluster can never half-write a manifest.
+
+A ``local:N`` cluster keeps its own files and its jobs' scratch in OUTDIR's
+scratch folder, so that a kill of the build (or of a worker) at any moment
+leaves nothing that the next build or verify of OUTDIR does not remove.
 
 Faults:
 
@@ -27,12 +31,13 @@ Faults:
 from __future__ import annotations
 
 import logging
+import os
 import re
 import uuid
 from typing import Iterator
 
 from ..diagnostics import Diagnostic, SpecError
-from .executors import Executor, Result, run_job
+from .executors import Executor, Result, _starved, run_job
 from .plan import Task, compiler_sha256
 
 CONNECT_TIMEOUT_S = 10
@@ -60,43 +65,98 @@ class DaskExecutor(Executor):
     ``local:N`` (a `LocalCluster` of N worker processes on this machine)."""
 
     def __init__(self, address: str, command: str = "pldc build"):
-        distributed = _distributed()
+        _distributed()
+        self.address = address
+        self.command = command
+        self._cluster = None
+        self._client = None
+        self._futures: dict = {}
+        self._refused: list[Result] = []
+        self._completed = None  # distributed.as_completed, while results are taken
+        self._workers: int | None = None
+        # A scratch folder on this machine (OUTDIR's, given by use_scratch):
+        # only a local:N cluster's workers can see it.
+        self.scratch_root: str | None = None
+        local = _LOCAL.fullmatch(address.strip())
+        if local:
+            workers = int(local.group(1))
+            if not 1 <= workers <= 256:
+                raise SpecError(Diagnostic(f"--dask local:N takes 1 to 256 workers, got {workers}", file=command))
+            # Started when the build has locked OUTDIR (use_scratch) or at the
+            # first job: the cluster's own scratch goes into OUTDIR's.
+            self._workers = workers
+            return
+        if "://" not in address and not re.fullmatch(r"[\w.-]+:[0-9]+", address.strip()):
+            raise SpecError(
+                Diagnostic(f"--dask takes a scheduler address or local:N, got '{address}'", file=command, hint="e.g. tcp://head-node:8786 or local:2")
+            )
+        self._connect(lambda distributed: distributed.Client(address, timeout=CONNECT_TIMEOUT_S))
+
+    def use_scratch(self, folder: str) -> None:
+        """The build's scratch folder (OUTDIR's own, under its lock): a local
+        cluster keeps its workers' files there and its jobs their scratch, so
+        that what a kill leaves the next build or verify removes.  A remote
+        cluster's workers cannot see it: theirs stays in their own temporary
+        folder (run_job sweeps what dead workers left there)."""
+        if self._workers is None:
+            return
+        self.scratch_root = folder
+        if self._client is None:
+            self._start(os.path.join(folder, "dask"))
+
+    @property
+    def client(self):
+        if self._client is None and self._workers is not None:
+            self._start(None)
+        return self._client
+
+    @client.setter
+    def client(self, value) -> None:
+        self._client = value
+
+    def _start(self, local_directory: str | None) -> None:
         import dask
 
-        self.address = address
-        self._cluster = None
-        self._futures: dict = {}
-        local = _LOCAL.fullmatch(address.strip())
+        settings = {"distributed.scheduler.allowed-failures": ALLOWED_FAILURES}
+        if local_directory is not None:  # the scheduler's workspace too, not only the workers'
+            settings["temporary-directory"] = local_directory
+
+        def start(distributed):
+            with dask.config.set(settings):
+                self._cluster = distributed.LocalCluster(
+                    n_workers=self._workers,
+                    processes=True,
+                    threads_per_worker=1,
+                    dashboard_address=None,
+                    silence_logs=logging.CRITICAL,  # its failures are ours to say, in one line
+                    local_directory=local_directory,
+                    # No dashboard, and the scheduler's HTTP server (which
+                    # starts without one) on a free port of this machine
+                    # only: by default it wants 8787 and warns when another
+                    # cluster holds it.
+                    scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"},
+                )
+            return distributed.Client(self._cluster, timeout=CONNECT_TIMEOUT_S)
+
+        self._connect(start)
+
+    def _connect(self, make) -> None:
+        address, command = self.address, self.command
         try:
-            if local:
-                workers = int(local.group(1))
-                if not 1 <= workers <= 256:
-                    raise SpecError(Diagnostic(f"--dask local:N takes 1 to 256 workers, got {workers}", file=command))
-                with dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES}):
-                    self._cluster = distributed.LocalCluster(
-                        n_workers=workers,
-                        processes=True,
-                        threads_per_worker=1,
-                        dashboard_address=None,
-                        silence_logs=logging.ERROR,
-                        # No dashboard, and the scheduler's HTTP server (which
-                        # starts without one) on a free port of this machine
-                        # only: by default it wants 8787 and warns when another
-                        # cluster holds it.
-                        scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"},
-                    )
-                self.client = distributed.Client(self._cluster, timeout=CONNECT_TIMEOUT_S)
-            else:
-                if "://" not in address and not re.fullmatch(r"[\w.-]+:[0-9]+", address.strip()):
-                    raise SpecError(
-                        Diagnostic(f"--dask takes a scheduler address or local:N, got '{address}'", file=command, hint="e.g. tcp://head-node:8786 or local:2")
-                    )
-                self.client = distributed.Client(address, timeout=CONNECT_TIMEOUT_S)
+            self._client = make(_distributed())
         except SpecError:
             raise
-        except (OSError, TimeoutError, ValueError) as e:
+        except (OSError, TimeoutError, ValueError, RuntimeError, MemoryError) as e:
             self.close()
             reason = str(e).strip() or type(e).__name__
+            if self._workers is not None:  # "Nanny failed to start": a worker killed or out of memory as it started
+                raise SpecError(
+                    Diagnostic(
+                        f"the local Dask cluster of {self._workers} workers could not start: {reason}",
+                        file=command,
+                        hint="build again, with fewer workers or more memory (or -j N without Dask)",
+                    )
+                ) from None
             raise SpecError(
                 Diagnostic(
                     f"cannot reach the Dask scheduler at {address} within {CONNECT_TIMEOUT_S} s: {reason}",
@@ -125,23 +185,53 @@ class DaskExecutor(Executor):
             )
 
     def submit(self, task: Task) -> None:
-        if task.display is None and task.source is None:
-            # No shared file system: the spec's bytes travel with the task.
+        sent = task
+        if task.display is None and task.source is None and self._workers is None:
+            # No shared file system: the spec's bytes travel with the task (a
+            # local cluster's workers read the file, so that the scheduler, in
+            # this process, does not hold a library's bytes).
             from dataclasses import replace
 
             from .plan import task_source
 
             try:
-                task = replace(task, source=task_source(task))
+                sent = replace(task, source=task_source(task))
             except SpecError:
                 pass  # the worker reports it, naming the spec
+        if self._refused:  # the client could not take a job: neither can it take the next
+            self._refused.append(_starved(task, self._refused[0].errors[0].message.split("(", 1)[-1].rstrip(")")))
+            return
         key = f"pldc-{task.backend}-{task.key[:16]}-{uuid.uuid4().hex[:8]}"
-        future = self.client.submit(run_job, task, key=key, pure=False, retries=RETRIES)
-        self._futures[future] = task
+        try:
+            future = self.client.submit(run_job, sent, self.scratch_root, key=key, pure=False, retries=RETRIES)
+        except (RuntimeError, MemoryError, OSError) as e:  # "can't start new thread": out of threads or memory
+            self._refused.append(_starved(task, f"{type(e).__name__}: {e}"))
+            return
+        self._futures[future] = task  # without the bytes: the parent keeps keys
+        if self._completed is not None:
+            self._completed.add(future)
+
+    @property
+    def slots(self) -> int:
+        """Jobs the cluster runs at once (its workers' threads)."""
+        if self._workers is not None:
+            return self._workers
+        try:
+            return max(1, sum(self.client.nthreads().values()))
+        except Exception:
+            return 32
 
     def results(self) -> Iterator[Result]:
         distributed = _distributed()
-        for future in distributed.as_completed(list(self._futures)):
+        # Jobs submitted while results are taken join the same stream.
+        self._completed = distributed.as_completed(list(self._futures))
+        while True:
+            if self._refused:
+                yield self._refused.pop(0)
+                continue
+            if self._completed.is_empty():
+                break
+            future = next(self._completed)
             task = self._futures.pop(future, None)
             if task is None:  # cancelled meanwhile
                 continue
@@ -157,6 +247,11 @@ class DaskExecutor(Executor):
                         )
                     ],
                 )
+            except (MemoryError, RuntimeError) as e:
+                if isinstance(e, RuntimeError) and "thread" not in str(e):
+                    yield Result(task, internal=f"on the Dask cluster: {type(e).__name__}: {e}")
+                else:  # the scheduler or a worker out of threads or memory: that spec's diagnostic
+                    yield _starved(task, f"{type(e).__name__}: {e}")
             except Exception as e:
                 yield Result(task, internal=f"on the Dask cluster: {type(e).__name__}: {e}")
 
@@ -164,19 +259,21 @@ class DaskExecutor(Executor):
         """Queued and running jobs are dropped; the client writes nothing more."""
         futures = list(self._futures)
         self._futures.clear()
+        if self._client is None:
+            return
         try:
-            self.client.cancel(futures, force=True)
+            self._client.cancel(futures, force=True)
         except Exception:
             pass
 
     def close(self) -> None:
-        client = getattr(self, "client", None)
+        client = getattr(self, "_client", None)
         if client is not None:
             try:
                 client.close(timeout=CONNECT_TIMEOUT_S)
             except Exception:
                 pass
-            self.client = None
+            self._client = None
         if self._cluster is not None:
             try:
                 self._cluster.close(timeout=CONNECT_TIMEOUT_S)
