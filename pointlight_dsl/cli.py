@@ -117,6 +117,14 @@ def _terminate_like_ctrl_c() -> None:
 
 
 def main_entry() -> None:
+    """The pldc command (and ``python -m pointlight_dsl``)."""
+    import os
+
+    # pldc's arrays are elementwise work and small least-squares fits: a
+    # BLAS thread pool only costs start-up, about 0.1 s of CPU as numpy is
+    # imported, taken from ffmpeg or the other workers of a build.  One
+    # thread, unless the user says otherwise.
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     sys.exit(main())
 
 

@@ -77,3 +77,21 @@ def test_version_is_argparse_version(capsys):
     with pytest.raises(SystemExit):
         cli._top_parser().parse_args(["--version"])
     assert capsys.readouterr().out == mine
+
+
+@pytest.mark.parametrize("given, expected", [(None, "1"), ("4", "4")])
+def test_pldc_asks_numpy_for_one_blas_thread_unless_told(given, expected):
+    # A BLAS pool costs CPU as numpy is imported and pldc has no use for it;
+    # the user's own setting wins.
+    probe = (
+        "import atexit, os, sys\n"
+        "atexit.register(lambda: print('threads', os.environ.get('OPENBLAS_NUM_THREADS')))\n"
+        "sys.argv = ['pldc', '--version']\n"
+        "from pointlight_dsl.cli import main_entry\n"
+        "main_entry()\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+    if given is not None:
+        env["OPENBLAS_NUM_THREADS"] = given
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, env=env, timeout=60)
+    assert done.returncode == 0 and f"threads {expected}" in done.stdout, done.stdout + done.stderr
