@@ -249,7 +249,69 @@ def check_invariants(path: str | Path) -> list[str]:
     return _check(parse_document(read_source(path)), compile_file(path).display)
 
 
-# The previous release's module paths (pointlight_dsl/moved.py).
-from . import moved as _moved  # noqa: E402
+# --------------------------------------------------------------------------
+# Module paths of the previous release (before the stage folders), kept
+# working for one release: importing one warns and gives the module from its
+# new place.  The old modules that are now folders of the same name
+# (compiler, design, methods) forward their names from the folder itself.
+_MOVED = {
+    "apparatus": "spec.apparatus",
+    "basic_import": "historical.basic_import",
+    "calls": "spec.calls",
+    "checks": "compiler.checks",
+    "design_build": "design.build",
+    "design_cli": "design.cli",
+    "design_paths": "design.paths",
+    "estimate": "backends.estimate",
+    "expand": "compiler.expand",
+    "fastcheck": "spec.fastcheck",
+    "figures": "compiler.figures",
+    "fit_cli": "fit.cli",
+    "fit_period": "fit.period",
+    "fit_plot": "fit.plot",
+    "fit_spec": "fit.spec",
+    "limits": "spec.limits",
+    "macros": "spec.macros",
+    "methods_citations": "methods.citations",
+    "methods_format": "methods.format",
+    "parser": "spec.parser",
+    "recordings": "fit.recordings",
+    "recordings.bvh_file": "fit.recordings.bvh_file",
+    "recordings.c3d_file": "fit.recordings.c3d_file",
+    "recordings.markers": "fit.recordings.markers",
+    "recordings.markers_csv": "fit.recordings.markers_csv",
+    "schema": "spec.schema",
+    "terak_replay": "historical.terak_replay",
+}
 
-_moved.install()
+
+class _MovedLoader:
+    def __init__(self, new: str):
+        self.new = new
+
+    def create_module(self, spec):
+        import importlib
+        import warnings
+
+        warnings.warn(f"{spec.name} moved to {self.new}; the old path goes in the next release", DeprecationWarning, stacklevel=2)
+        return importlib.import_module(self.new)
+
+    def exec_module(self, module):
+        pass
+
+
+class _MovedFinder:
+    @staticmethod
+    def find_spec(name, path=None, target=None):
+        prefix, _, rest = name.partition(".")
+        if prefix != __name__ or rest not in _MOVED:
+            return None
+        from importlib.machinery import ModuleSpec
+
+        return ModuleSpec(name, _MovedLoader(f"{__name__}.{_MOVED[rest]}"))
+
+
+import sys as _sys  # noqa: E402
+
+if not any(isinstance(f, _MovedFinder) for f in _sys.meta_path):
+    _sys.meta_path.insert(0, _MovedFinder())

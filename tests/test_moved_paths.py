@@ -25,10 +25,10 @@ def fresh(code: str) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-W", "error::DeprecationWarning", "-c", code], capture_output=True, text=True)
 
 
-@pytest.mark.parametrize("old", sorted(pointlight_dsl.moved.MOVED))
+@pytest.mark.parametrize("old", sorted(pointlight_dsl._MOVED))
 def test_every_moved_module_imports_with_a_warning(old):
     name = f"pointlight_dsl.{old}"
-    new = f"pointlight_dsl.{pointlight_dsl.moved.MOVED[old]}"
+    new = f"pointlight_dsl.{pointlight_dsl._MOVED[old]}"
     sys.modules.pop(name, None)
     with pytest.warns(DeprecationWarning, match=new.replace(".", r"\.")):
         module = importlib.import_module(name)
