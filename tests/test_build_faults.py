@@ -275,3 +275,20 @@ def test_killed_builds_leave_no_process_and_rebuild_to_a_verified_library(tmp_pa
         assert len(report.skipped) == recorded and len(report.built) == 12 - recorded  # only what was missing
         assert not [p for p in out.rglob(".*") if p.is_file()], "temporary files left"
         assert cli.main(["verify", str(out), "-j", "2"]) == 0
+
+
+def test_a_killed_writes_temporaries_go_though_no_manifest_named_its_files(tmp_path):
+    # SIGKILL while the parent wrote s0.mp4, before the manifest recorded it:
+    # the start's sweep cannot know that file, the rebuild makes it and sweeps beside it.
+    root = tmp_path / "lib"
+    write(root / "s0.toml", "s0")
+    out = tmp_path / "out"
+    out.mkdir()
+    left = [out / ".s0.mp4.0905005efa2c.tmp.mp4", out / ".s0.csv.00000000abcd.tmp.csv"]
+    strangers = [out / ".s0.mp4.notours.tmp.mp4", out / ".notes.0905005efa2c.tmp.txt", out / ".s0.mp4.0905005efa2c"]
+    for p in [*left, *strangers]:
+        p.write_bytes(b"half")
+    report = build.build(root, out, ["mp4", "csv"], jobs=1, progress=False, backend_args={"mp4": ["--size", "160x120"]})
+    assert report.status == 0 and sorted(report.built) == ["s0.csv", "s0.mp4"]
+    assert not any(p.exists() for p in left)
+    assert all(p.read_bytes() == b"half" for p in strangers)  # not of the form the gate makes: someone else's

@@ -360,6 +360,9 @@ class _Build:
     def _finish(self, live: set[str]) -> None:
         self._live = live
         entries, specs = self._merged(final=True)
+        # A build killed while writing a file this build has now made again left
+        # its temporary beside it, where the start's sweep (the old manifest's files) did not look.
+        manifest.sweep_temporaries(self.outdir, [rel for e in self.entries.values() for rel in e["files"]])
         if not self.report.interrupted:
             claimed = {rel for e in entries for rel in e["files"]}
             gone = {rel for e in self.old_entries.values() for rel in e["files"]} - claimed

@@ -15,6 +15,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import re
 import zlib
 from collections.abc import Iterator, Mapping, MutableMapping
 from pathlib import Path, PurePosixPath
@@ -293,8 +294,9 @@ def remove(outdir: Path, rels: Iterable[str]) -> list[str]:
 def sweep_temporaries(outdir: Path, rels: Iterable[str]) -> None:
     """Remove what an earlier, killed build left of its atomic writes beside these files.
 
-    Only names of the form output.py makes (``.NAME.XXXXXXXX.tmp...``) are
-    touched, and only beside files this OUTDIR's manifest names.
+    Only names of the form output.py makes (``.NAME.<12 hex>.tmp<suffix>``) are
+    touched, and only beside files this OUTDIR's manifest names or this build
+    is about to write.
     """
     folders: dict[Path, set[str]] = {}
     for rel in rels:
@@ -307,9 +309,13 @@ def sweep_temporaries(outdir: Path, rels: Iterable[str]) -> None:
         except OSError:
             continue
         for e in entries:
-            for name in names:
-                if e.name.startswith(f".{name}.") and ".tmp" in e.name[len(name) + 2 :] and e.is_file(follow_symlinks=False):
-                    try:
-                        os.unlink(e.path)
-                    except OSError:
-                        pass
+            # One look a file, whatever the number of names: a library's folder holds thousands.
+            m = _TEMPORARY.fullmatch(e.name)
+            if m is not None and m.group(1) in names and e.is_file(follow_symlinks=False):
+                try:
+                    os.unlink(e.path)
+                except OSError:
+                    pass
+
+
+_TEMPORARY = re.compile(r"\.(.+)\.[0-9a-f]{12}\.tmp.*", re.DOTALL)
