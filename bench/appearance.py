@@ -10,8 +10,10 @@
 (b) the html player in Chromium: 1,000 Gaussian dots (sigma 2 px), the time
     of one frame's evaluation and drawing (pointlightPlayer.seek), the median
     of 600 frames (and their mean), against 1,000 default discs in the same
-    browser (goal: under 2 ms a frame), and a bare loop over as many pixels
-    that shows the machine's pace in the same run (a loaded machine slows all).
+    browser (goal: under 2 ms a frame), the same Gaussians in two looks
+    (every second dot grey: the painter's keyed path), and a bare loop over
+    as many pixels that shows the machine's pace in the same run (a loaded
+    machine slows all).
 """
 
 from __future__ import annotations
@@ -67,12 +69,15 @@ def mp4_bench(size: str, repeat: int, tmp: Path) -> None:
         )
 
 
-def web_spec(dots: int, appearance: str) -> str:
+def web_spec(dots: int, appearance: str, every_other: str = "") -> str:
+    """1,000 dots over the field; ``every_other``: an appearance table on every second dot."""
     rng = np.random.default_rng(28)
     lines = ["pointlight = 1", "[display]", 'name = "bench-1000"', "samples_per_cycle = 300", "cycles = 1", "frame_rate = 60", appearance]
-    for _ in range(dots):
+    for k in range(dots):
         cx, cy = rng.uniform(20, 300), rng.uniform(20, 220)
         lines += ["[[dot]]", f"center = [{cx:.3f}, {cy:.3f}]", f"x = [[1, {rng.uniform(2, 15):.3f}, {rng.uniform(0, 360):.1f}]]", f"y = [[1, {rng.uniform(2, 15):.3f}, {rng.uniform(0, 360):.1f}]]"]
+        if every_other and k % 2:
+            lines.append(f"appearance = {every_other}")
     return "\n".join(lines) + "\n"
 
 
@@ -99,9 +104,10 @@ def web_bench(repeat: int, tmp: Path) -> None:
     import webdriver
 
     pages = {}
-    for name, appearance in (("default discs", ""), ("Gaussians", '[appearance]\nshape = "gaussian"\nsize = "2px"\n')):
+    gaussians = '[appearance]\nshape = "gaussian"\nsize = "2px"\n'
+    for name, appearance, other in (("default discs", "", ""), ("Gaussians", gaussians, ""), ("two looks", gaussians, '{ color = "#808080" }')):
         spec = tmp / f"web-{len(pages)}.toml"
-        spec.write_text(web_spec(1000, appearance))
+        spec.write_text(web_spec(1000, appearance, other))
         out = tmp / f"web-{len(pages)}.html"
         if cli.main(["compile", str(spec), "--backend", "html", "-o", str(out), "--size", "1280x720", "--quiet"]) != 0:
             raise SystemExit("pldc failed")
@@ -124,6 +130,7 @@ def web_bench(repeat: int, tmp: Path) -> None:
     gauss = statistics.median(per["Gaussians"])
     print(f"  bare loop (pace) median {statistics.median(pace):6.3f} ms; Gaussians / pace {statistics.median([g / b for g, b in zip(per['Gaussians'], pace)]):.2f}")
     print(f"goal < 2 ms a frame for 1,000 Gaussian dots: {'met' if gauss < 2 else 'NOT met'} ({gauss:.3f} ms)")
+    print("  (one look: the painter compares colours; two looks, white and grey: it keeps each pixel's key, web/looks.js)")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -94,20 +94,31 @@ def test_html_dark_dots_on_a_light_background(tmp_path, pldc):
 SEEK_AND_READ = "(() => { pointlightPlayer.seek(FRAME); return " + READ_RED + "; })()"
 
 
-def test_html_frames_in_sequence_equal_lossless_mp4_with_overlaps_and_styles(tmp_path, pldc):
+@pytest.mark.parametrize(
+    "base, looks",
+    [
+        # Three styles: the painter keeps each pixel's key.
+        ([], ['{shape = "disc", size = "3.3px", color = "#a0a0a0"}', '{shape = "square", size = "2px"}', ""]),
+        # One look, bright on dark and dark on light: the painter compares the colours themselves.
+        ([], ["", "", ""]),
+        (['color = "#101010"', 'background = "#e0e0e0"'], ["", "", ""]),
+    ],
+    ids=["three-looks", "one-look", "one-dark-look"],
+)
+def test_html_frames_in_sequence_equal_lossless_mp4_with_overlaps_and_styles(tmp_path, pldc, base, looks):
     # The player redraws only what changed since the last frame: moving,
-    # overlapping dots of three styles, seeked in one page, each frame against the mp4's.
+    # overlapping dots, seeked in one page, each frame against the mp4's.
     lines = ["pointlight = 1", "[display]", 'name = "moving"', "samples_per_cycle = 6", "cycles = 1", "endpoint = false",
-             "[appearance]", 'shape = "gaussian"', 'size = "2.5px"']
-    looks = ['{shape = "disc", size = "3.3px", color = "#a0a0a0"}', '{shape = "square", size = "2px"}', ""]
+             "[appearance]", 'shape = "gaussian"', 'size = "2.5px"', *base]
     for i in range(12):
         lines += ["[[dot]]", f"center = [{40 + 19.3 * i:.2f}, {60 + 7.1 * (i % 5):.2f}]",
                   f"x = [[1, {4 + i % 4}.5, {30 * i}]]", f"y = [[1, 3.25, {45 * i}]]"]
         if looks[i % 3]:
             lines.append(f"appearance = {looks[i % 3]}")
-    # Two that cross each other, of two styles: the larger w wins pixel by pixel.
-    lines += ["[[dot]]", "center = [150, 150]", "x = [[1, 4, 0]]", "[[dot]]", "center = [152.5, 150.75]", "x = [[1, 4, 180]]",
-              f"appearance = {looks[0]}"]
+    # Two that cross each other (of two styles where there are styles): the larger w wins pixel by pixel.
+    lines += ["[[dot]]", "center = [150, 150]", "x = [[1, 4, 0]]", "[[dot]]", "center = [152.5, 150.75]", "x = [[1, 4, 180]]"]
+    if looks[0]:
+        lines.append(f"appearance = {looks[0]}")
     text = "\n".join(lines) + "\n"
     path = tmp_path / "moving.toml"
     path.write_text(text)
@@ -123,4 +134,4 @@ def test_html_frames_in_sequence_equal_lossless_mp4_with_overlaps_and_styles(tmp
         page = np.frombuffer(base64.b64decode(data), dtype=np.uint8).reshape(h, w)
         diff = np.abs(page.astype(int) - video[f].astype(int))
         assert diff.max() <= 1, (f, diff.max(), int((diff > 0).sum()))
-        assert (video[f] > 0).sum() > 100  # the dots are on the picture
+        assert (video[f] != video[f][0, 0]).sum() > 100  # the dots are on the picture

@@ -51,15 +51,24 @@
     return out;
   }
 
+  // Rows of 2^BAND pixels: the order in which a frame's dots are drawn.
+  const BAND = 4;
+  function band(y, bands) {
+    const b = Math.floor(y / (1 << BAND)); // far-off dots (NaN too) into the first or last band
+    return b >= 0 ? Math.min(b + 1, bands - 1) : 0;
+  }
+
   /* A painter for one canvas: draw(xy, shown, map, ratio) puts a frame on ctx.
    *
-   * Kept fast enough for 1,000 Gaussian dots a frame: the image is one
-   * Uint32Array view written a word a pixel from a packed table; each dot
-   * writes its pixel whenever its key beats the key held for that pixel,
-   * so the pixel ends with the largest key's colour without a second pass;
-   * the previous frame is undone box by box with native fills; the Gaussian's
-   * rows are cut to the 4-sigma circle before the loop; nothing is allocated
-   * while drawing (the buffers grow only when a bigger frame needs them). */
+   * Kept fast enough for 1,000 Gaussian dots a frame (python bench/appearance.py):
+   * the image is one Uint32Array view written a word a pixel from a packed
+   * table; each dot writes its pixel whenever its key beats the key held for
+   * that pixel (with one look, whenever its colour does), so the pixel ends
+   * with the largest key's colour without a second pass; the previous frame's
+   * runs go back to the background; the Gaussian's rows are cut to the
+   * pixels whose colour shows before the loop; dots are drawn band by band
+   * down the picture; nothing is allocated while drawing (the buffers grow
+   * only when a bigger frame needs them). */
   function painter(ctx, L, styleOfDot) {
     const tab = table(L), n = L.styles.length, steps = L.steps, cut = L.cut;
     const lut = new Uint32Array(tab.length / 3), bytes = new Uint8Array(lut.buffer);
@@ -68,10 +77,32 @@
     }
     const bg = lut[0];
     const span = (steps + 1) * n; // keys are q * n + s < span
+    // Every key below the first whose colour is not the background's may go
+    // unwritten: the largest key still wins where it shows, and where the
+    // largest is below that, the pixel is the background either way.  A
+    // Gaussian's tail (w < 0.002 for white on black) is a quarter of its pixels.
+    let shows = 0;
+    while (shows < lut.length && lut[shows] === bg) shows++;
+    const qShows = new Int32Array(n); // style s: the smallest q whose key shows
+    for (let s = 0; s < n; s++) qShows[s] = Math.max(0, Math.ceil((shows - s) / n));
+    // One style whose packed colour only rises (or only falls) with w, as
+    // white on black: the largest key's colour is the largest (smallest)
+    // word, and equal words are the same colour, so out itself is the key
+    // and acc is neither read nor written.  (Every channel moving the same
+    // way makes the word, compared as a number, move that way too.)
+    let rising = n === 1, falling = n === 1;
+    for (let k = 1; k < lut.length; k++) { rising = rising && lut[k] >= lut[k - 1]; falling = falling && lut[k] <= lut[k - 1]; }
+    if (rising && falling) falling = false; // one colour: either
+    // Past the cut, w < exp(-cut^2/2): q is at most qCut there (give or take the
+    // products' 1e-12), so when every style's first showing q is above that,
+    // a key that shows is inside the cut and the squares need not be tested.
+    const qCut = Math.floor(Math.exp(-cut * cut / 2) * steps + 0.5);
+    const inCut = qShows.every((q) => q >= qCut + 2);
     let W = 0, H = 0, img = null, out = null, acc = null, stamp = 0;
     let bx0 = 0, bx1 = 0, by0 = 0, by1 = 0; // the box of the dots drawn so far this frame
     // Runs [start, end) of flat pixel indices written this frame and the last: the last frame's go back to the background.
     let runs = new Int32Array(1 << 14), nRuns = 0, undo = new Int32Array(1 << 14), nUndo = 0;
+    let px = new Float64Array(0), py = new Float64Array(0), order = new Int32Array(0), start = new Int32Array(0);
     let ex = new Float64Array(64), ey = new Float64Array(64), xx = new Float64Array(64), yy = new Float64Array(64);
     function size(w, h) {
       W = w; H = h;
@@ -90,7 +121,7 @@
     /* The Gaussian at pixel centres, exp(-x^2/2s^2) * exp(-y^2/2s^2) (one exp a
      * column and a row, as shapes._gaussian_patches), 0 where x^2 + y^2 > (cut s)^2. */
     function gauss(s, size, cx, cy, c0, c1, r0, r1, acc, out, stamp, runs) {
-      const two = 2 * (size * size), cut2 = cut * cut * (size * size), kc = c1 - c0;
+      const two = 2 * (size * size), cut2 = cut * cut * (size * size), kc = c1 - c0, qs = qShows[s];
       if (ex.length < kc || ey.length < r1 - r0) {
         const m = 2 * Math.max(kc, r1 - r0);
         ex = new Float64Array(m); ey = new Float64Array(m); xx = new Float64Array(m); yy = new Float64Array(m);
@@ -105,22 +136,35 @@
       // The squares for the cut stay exact, as shapes.py computes them.
       const c = Math.exp(-2 / two);
       let d = (c0 - cx) + 0.5, e = Math.exp(-(d * d) / two), f = Math.exp(-(2 * d + 1) / two);
-      for (let j = 0; j < kc; j++) { d = ((c0 + j) - cx) + 0.5; xx_[j] = d * d; ex_[j] = e; e *= f; f *= c; }
+      let top = 0; // the row's largest factor: a row whose largest key does not show is skipped whole
+      for (let j = 0; j < kc; j++) { d = ((c0 + j) - cx) + 0.5; xx_[j] = d * d; ex_[j] = e; if (e > top) top = e; e *= f; f *= c; }
       d = (r0 - cy) + 0.5; e = Math.exp(-(d * d) / two); f = Math.exp(-(2 * d + 1) / two);
       for (let j = 0; j < r1 - r0; j++) { d = ((r0 + j) - cy) + 0.5; yy_[j] = d * d; ey_[j] = e; e *= f; f *= c; }
       for (let row = r0; row < r1; row++) {
         // steps is a power of two (4096): scaling the row's factor first changes no bit of (ex * ey) * steps.
         const ddy = yy_[row - r0], eys = ey_[row - r0] * steps, base = row * W + c0;
         // x^2 falls then rises along a row: the pixels inside the cut are one run.
+        if (((top * eys + 0.5) | 0) < qs) continue;
         let a = 0, b = kc;
-        while (a < b && xx_[a] + ddy > cut2) a++;
-        while (b > a && xx_[b - 1] + ddy > cut2) b--;
+        if (!inCut) {
+          while (a < b && xx_[a] + ddy > cut2) a++;
+          while (b > a && xx_[b - 1] + ddy > cut2) b--;
+        }
+        // ex rises then falls along the row too: the keys that show are one run inside it.
+        while (a < b && ((ex_[a] * eys + 0.5) | 0) < qs) a++;
+        while (b > a && ((ex_[b - 1] * eys + 0.5) | 0) < qs) b--;
         if (a === b) continue;
         runs[r++] = base + a; runs[r++] = base + b;
-        for (let j = a; j < b; j++) {
-          // |0 is floor here: the value is at least 0.5.
-          const key = ((ex_[j] * eys + 0.5) | 0) * n + s, i = base + j;
-          if (key + stamp > acc[i]) { acc[i] = key + stamp; out[i] = lut[key]; }
+        // |0 is floor here: the value is at least 0.5.
+        if (rising) {
+          for (let j = a, i = base + a; j < b; j++, i++) { const v = lut[(ex_[j] * eys + 0.5) | 0]; if (v > out[i]) out[i] = v; }
+        } else if (falling) {
+          for (let j = a, i = base + a; j < b; j++, i++) { const v = lut[(ex_[j] * eys + 0.5) | 0]; if (v < out[i]) out[i] = v; }
+        } else {
+          for (let j = a; j < b; j++) {
+            const key = ((ex_[j] * eys + 0.5) | 0) * n + s, i = base + j;
+            if (key + stamp > acc[i]) { acc[i] = key + stamp; out[i] = lut[key]; }
+          }
         }
       }
       nRuns = r >> 1;
@@ -143,7 +187,8 @@
           const q = Math.floor(w * steps + 0.5);
           if (q === 0) continue;
           const key = q * n + s, i = base + col;
-          if (key + stamp > acc[i]) { acc[i] = key + stamp; out[i] = lut[key]; }
+          if (rising) { if (lut[key] > out[i]) out[i] = lut[key]; } else if (falling) { if (lut[key] < out[i]) out[i] = lut[key]; }
+          else if (key + stamp > acc[i]) { acc[i] = key + stamp; out[i] = lut[key]; }
         }
       }
       nRuns = r >> 1;
@@ -180,12 +225,26 @@
       // acc holds stamp + key: a pixel's key from an earlier frame is below this frame's stamp, so acc needs no clearing.
       stamp += span;
       if (stamp > 0x3fffffff - span) { acc.fill(0); stamp = span; }
-      const scale = map.scale * ratio, fh = map.fieldHeight;
-      for (let k = 0; k < shown.length; k++) {
+      const scale = map.scale * ratio, fh = map.fieldHeight, m = shown.length;
+      if (px.length < m) { px = new Float64Array(m); py = new Float64Array(m); order = new Int32Array(m); }
+      const bands = (H >> BAND) + 2;
+      if (start.length < bands + 1) start = new Int32Array(bands + 1);
+      start.fill(0, 0, bands + 1);
+      for (let k = 0; k < m; k++) {
         if (!shown[k]) continue;
         // As raster.PixelMapping at the device's size: ox + s*x, oy + s*(height - y).
-        const cx = (map.ox * ratio) + scale * xy[2 * k], cy = (map.oy * ratio) + scale * (fh - xy[2 * k + 1]);
-        dot(styleOfDot ? styleOfDot[k] : 0, cx, cy, scale);
+        px[k] = (map.ox * ratio) + scale * xy[2 * k]; py[k] = (map.oy * ratio) + scale * (fh - xy[2 * k + 1]);
+        start[band(py[k], bands) + 1]++;
+      }
+      // Dots drawn band by band down the picture (a counting sort): the
+      // largest key wins whatever the order, and in this one a frame's
+      // writes sweep its memory once instead of jumping across it a dot at
+      // a time (for 1,000 dots the pixels' cache misses were most of the time).
+      for (let b = 0; b < bands; b++) start[b + 1] += start[b];
+      for (let k = 0; k < m; k++) if (shown[k]) order[start[band(py[k], bands)]++] = k;
+      for (let j = 0, shownCount = start[bands - 1]; j < shownCount; j++) {
+        const k = order[j];
+        dot(styleOfDot ? styleOfDot[k] : 0, px[k], py[k], scale);
       }
       const t = undo; undo = runs; runs = t; nUndo = nRuns;
       const x0 = Math.min(bx0, lx0), x1 = Math.max(bx1, lx1), y0 = Math.min(by0, ly0), y1 = Math.max(by1, ly1);

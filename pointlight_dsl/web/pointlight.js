@@ -245,7 +245,11 @@
     canvas.style.height = heightPx + "px";
     canvas.width = Math.round(widthPx * ratio);
     canvas.height = Math.round(heightPx * ratio);
-    const ctx = canvas.getContext("2d", { alpha: false });
+    // A canvas in memory, not on the GPU: [appearance]'s painter hands over
+    // its pixels with putImageData, which here is a copy and not an upload
+    // (a third of a 1,000-Gaussian frame's time before), and the default
+    // discs draw as fast either way.
+    const ctx = canvas.getContext("2d", { alpha: false, willReadFrequently: true });
     ctx.setTransform(ratio, 0, 0, ratio, 0, 0);
     return ctx;
   }
