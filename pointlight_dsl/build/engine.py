@@ -93,6 +93,9 @@ def build(
     return report
 
 
+_NO_DIAGNOSTICS: tuple[list, list] = ([], [])  # shared, never extended: the report copies from it
+
+
 class _Build:
     def __init__(self, root: Path, outdir: Path, names: list[str], config: BuildConfig, cli_args: dict, configured: bool, progress: bool, werror: bool = False):
         self.root, self.outdir, self.names, self.progress = root, outdir, names, progress
@@ -246,7 +249,8 @@ class _Build:
         errors = [self._with_fix(d.in_file(where) if d.file == t.spec else d, t) for d in result.errors]
         if self.werror and warnings:
             errors, warnings = [*errors, *as_errors(warnings)], []
-        self._diags[(t.spec, t.backend)] = (warnings, errors)
+        if warnings or errors:  # most jobs have none: a library's thousands of empty pairs are not kept
+            self._diags[(t.spec, t.backend)] = (warnings, errors)
         spec_errors = self._spec_errors(result, t)
         if spec_errors:
             report.failed.append(f"{t.spec} ({t.backend})")
@@ -299,7 +303,7 @@ class _Build:
                 errors = self._condition_errors(t.spec) or errors
             if self.werror and warnings:
                 errors, warnings = [*errors, *as_errors(warnings)], []
-            known = self._spec_diags[t.spec] = (warnings, errors)
+            known = self._spec_diags[t.spec] = (warnings, errors) if warnings or errors else _NO_DIAGNOSTICS
         return known[1]
 
     def _condition_errors(self, rel: str) -> list[Diagnostic]:
