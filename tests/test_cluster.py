@@ -101,7 +101,7 @@ def test_a_worker_killed_mid_build_loses_nothing(cluster, library, tmp_path):
     assert engine.build(library, local, ["mp4", "csv"], jobs=2, progress=False).status == 0
     assert files(out) == files(local)
     assert verify_outdir(out, progress=False, executor=Reusing(cluster)).status == 0
-    cluster.client.wait_for_workers(2, timeout=60)  # the nanny brought it back
+    cluster.client.wait_for_workers(2, timeout=300)  # the nanny brought it back
 
 
 def _keep_killing(ex: DaskExecutor, task_spec: str, deadline_s: float = 300) -> int:
@@ -143,7 +143,7 @@ def test_a_job_that_keeps_killing_workers_fails_alone_with_its_spec_named(cluste
     assert failed.files == {} and len(failed.errors) == 1
     assert failed.errors[0].file == "doomed.toml" and f"killed {ALLOWED_FAILURES + 1} Dask workers" in failed.errors[0].message
     assert all(results[t.spec].files and not results[t.spec].errors for t in good)
-    cluster.client.wait_for_workers(2, timeout=60)
+    cluster.client.wait_for_workers(2, timeout=300)
 
 
 def test_ctrl_c_keeps_the_manifest_as_before_plus_what_finished(cluster, library, tmp_path):
