@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
-from typing import Iterable, Sequence
+from typing import Iterable, Mapping, Sequence
 
 
 @dataclass(frozen=True)
@@ -152,16 +152,27 @@ def shown(diags: Sequence[Diagnostic], mode: str = "kind") -> list[Diagnostic]:
     return out
 
 
-def count_by_kind(diags: Sequence[Diagnostic]) -> str:
-    """"3 warnings (2 too-many-dots, 1 endpoint)", counting each warning once however many backends raised it."""
+def kinds_counted(diags: Sequence[Diagnostic]) -> dict[str, int]:
+    """How many warnings of each kind, each once however many backends raised it."""
     kinds: dict[str, int] = {}
-    unique = merged(diags)
-    for d in unique:
+    for d in merged(diags):
         kinds[kind_of(d)] = kinds.get(kind_of(d), 0) + 1
-    if not unique:
+    return kinds
+
+
+def count_by_kind(diags: Sequence[Diagnostic], collapsed: Mapping[str, int] | None = None) -> str:
+    """"3 warnings (2 too-many-dots, 1 endpoint)", counting each warning once however many backends raised it.
+
+    ``collapsed``: warnings of each kind no longer in ``diags`` (counted in a
+    kept one's "N more like it", as a build keeps them), counted too."""
+    kinds = kinds_counted(diags)
+    for k, n in (collapsed or {}).items():
+        kinds[k] = kinds.get(k, 0) + n
+    total = sum(kinds.values())
+    if not total:
         return "0 warnings"
-    listed = ", ".join(f"{n} {k}" for k, n in sorted(kinds.items(), key=lambda kv: (-kv[1], kv[0])))
-    return f"{len(unique)} warning{'s' * (len(unique) != 1)} ({listed})"
+    listed = ", ".join(f"{n} {k}" for k, n in sorted(kinds.items(), key=lambda kv: (-kv[1], kv[0])) if n)
+    return f"{total} warning{'s' * (total != 1)} ({listed})"
 
 
 def cut(text: str, limit: int = MAX_LINE) -> str:

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from pointlight_dsl import backends, build, cli
+from pointlight_dsl import backends, build, cli, diagnostics
 from pointlight_dsl.build import config
 from pointlight_dsl.design import build as design_build
 
@@ -341,3 +341,24 @@ def test_the_command_line_knows_the_configuration_file_by_its_name():
     from pointlight_dsl.build import config
 
     assert cli.CONFIG_NAME == config.CONFIG_NAME
+
+
+def test_build_keeps_one_warning_of_a_kind_a_spec_and_counts_the_rest(capsys, tmp_path):
+    # A library's warnings are not all held: the report keeps what
+    # --warnings kind prints, and the summary still counts every one.
+    lib = tmp_path / "lib"
+    lib.mkdir()
+    many = ALIASING + "".join(f"[[dot]]\nx = [[{3 + k % 2}, 10, 0]]\ncenter = [{100 + k}, 100]\n" for k in range(40))
+    for name in ("a", "b"):
+        (lib / f"{name}.toml").write_text(many.replace('name = "fast"', f'name = "{name}"'))
+    kept = build.build(lib, tmp_path / "kind", ["csv", "svg"], jobs=1, progress=False)
+    every = build.build(lib, tmp_path / "all", ["csv", "svg"], jobs=1, progress=False, warnings="all")
+    assert len(every.warnings) == 84 and every.collapsed == {}
+    assert len(kept.warnings) == 2 and kept.collapsed == {"aliasing": 82}
+    assert [str(d) for d in kept.warnings] == [str(d) for d in diagnostics.shown(every.warnings)]
+    assert kept.summary().split(" (")[0:2] == every.summary().split(" (")[0:2]
+    assert "84 warnings (84 aliasing)" in kept.summary()
+    code, _, err = run(capsys, "build", lib, "--out", tmp_path / "cli", "-b", "csv")
+    assert code == 0 and err.count("warning: ") == 2 and "41 more like it (--warnings all shows every one)" in err
+    code, _, err = run(capsys, "build", lib, "--out", tmp_path / "cli-all", "-b", "csv", "--warnings", "all")
+    assert code == 0 and err.count("warning: ") == 84

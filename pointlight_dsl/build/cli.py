@@ -96,7 +96,8 @@ def _run(args: argparse.Namespace, command: str, executor) -> int:
         return report.status
     names = parse_backends(args.backend) if args.backend else None
     report = build(
-        args.dir, args.out, names, args.jobs, progress=not args.quiet, backend_args=parse_option_args(args.option), executor=executor, werror=args.werror
+        args.dir, args.out, names, args.jobs, progress=not args.quiet, backend_args=parse_option_args(args.option), executor=executor, werror=args.werror,
+        warnings=args.warnings,
     )
     for line in [*report_lines(report.errors, report.warnings, args.warnings, args.quiet), *report.internal]:
         print(line, file=sys.stderr)

@@ -18,7 +18,7 @@ from typing import Any, Sequence
 
 from .. import backends
 from ..design import build as design_build
-from ..diagnostics import Diagnostic, SpecError, as_errors
+from ..diagnostics import Diagnostic, SpecError, as_errors, kind_of, kinds_counted, shown
 from ..backends.estimate import free_bytes
 from ..spec.limits import human_bytes
 from ..output import Outputs
@@ -58,6 +58,7 @@ def build(
     executor: Executor | None = None,
     config: BuildConfig | None = None,
     werror: bool = False,
+    warnings: str = "kind",
 ) -> BuildReport:
     """Build every spec under ``root`` with each backend into ``outdir``.
 
@@ -67,6 +68,10 @@ def build(
     line ({"mp4": ["--lossless"]}), over the configuration's.  ``executor``
     runs the jobs (default: this process for ``jobs=1``, else a local pool).
     With ``werror`` an output with a warning fails, unwritten, as with an error.
+    ``warnings`` is what the report keeps, as `pldc build --warnings` shows
+    them: "kind", one of each kind a spec, the rest counted in its "N more
+    like it" and in ``report.collapsed`` (a library's hundred thousand
+    warnings are not all held); "all", every one.
 
     Returns what was built, skipped, removed and what failed; a bad spec does
     not stop the others.  A second build into the same ``outdir`` at the same
@@ -88,7 +93,7 @@ def build(
         raise SpecError(Diagnostic("no .toml or .json specs found", file=str(root)))
     outdir.mkdir(parents=True, exist_ok=True)
     with OutdirLock(outdir):
-        report = _Build(root, outdir, names, config, backend_args or {}, not backend_names, progress, werror).run(specs, jobs, executor)
+        report = _Build(root, outdir, names, config, backend_args or {}, not backend_names, progress, werror, warnings).run(specs, jobs, executor)
     report.seconds = time.monotonic() - start
     return report
 
@@ -97,7 +102,10 @@ _NO_DIAGNOSTICS: tuple[list, list] = ([], [])  # shared, never extended: the rep
 
 
 class _Build:
-    def __init__(self, root: Path, outdir: Path, names: list[str], config: BuildConfig, cli_args: dict, configured: bool, progress: bool, werror: bool = False):
+    def __init__(
+        self, root: Path, outdir: Path, names: list[str], config: BuildConfig, cli_args: dict, configured: bool, progress: bool, werror: bool = False, warnings: str = "kind"
+    ):
+        self.warnings_mode = warnings
         self.root, self.outdir, self.names, self.progress = root, outdir, names, progress
         self.config, self.cli_args, self.configured, self.werror = config, cli_args, configured, werror
         self._options: dict[tuple[str, tuple[str, ...]], tuple[Any, dict[str, Any]]] = {}
@@ -132,6 +140,11 @@ class _Build:
         spec_rels = [i.rel for i in self.inputs]
         self._conditions = {i.rel: i for i in self.inputs if i.condition is not None}
         tasks = self._plan(self.inputs)
+        self._backends_of: dict[str, list[str]] = {}  # spec -> its backends, in task order
+        for t in tasks:
+            self._backends_of.setdefault(t.spec, []).append(t.backend)
+        self._left = {spec: len(b) for spec, b in self._backends_of.items()}
+        self._kept: dict[str, list[Diagnostic]] = {}  # spec -> its warnings as the report keeps them, once all its jobs are in
         done = 0
         with Progress(len(tasks), "build", enabled=self.progress and bool(tasks)) as bar:
             try:
@@ -140,6 +153,7 @@ class _Build:
                 with executor:
                     for result in run_all(executor, tasks):
                         self._take(result)
+                        self._settle(result.task.spec)
                         done += 1
                         bar.update()
             except KeyboardInterrupt as e:
@@ -149,6 +163,8 @@ class _Build:
                 sweep_scratch(self.outdir)
         said: set[str] = set()
         for t in tasks:  # reported in task order, not completion order; a spec's own diagnostics once
+            if t.spec not in said and t.spec in self._kept:
+                report.warnings.extend(self._kept[t.spec])
             if t.spec not in said and t.spec in self._spec_diags:
                 said.add(t.spec)
                 report.warnings.extend(self._spec_diags[t.spec][0])
@@ -285,6 +301,35 @@ class _Build:
         }
         report.built.append(t.primary)
         self._record(final=False)
+
+    def _settle(self, spec: str) -> None:
+        """Once a spec's last job is in, keep its warnings as they will be shown (with --warnings kind)."""
+        self._left[spec] = self._left.get(spec, 1) - 1
+        if self._left[spec] > 0 or self.warnings_mode == "all":
+            return
+        spec_warnings, spec_errors = self._spec_diags.get(spec, _NO_DIAGNOSTICS)
+        every = list(spec_warnings)
+        for b in self._backends_of[spec]:
+            every.extend(self._diags.get((spec, b), _NO_DIAGNOSTICS)[0])
+        if not every:
+            return
+        # Only the spec's own file: no other spec's warnings share it, so one
+        # of each kind here is one of each kind in the whole report (a
+        # design's base file, which its conditions share, is left whole).
+        where = str(self.root / spec)
+        own = [d for d in every if d.file == where]
+        kept = shown(own)
+        for kind, n in kinds_counted(own).items():
+            held = n - sum(1 for d in kept if kind_of(d) == kind)
+            if held:
+                self.report.collapsed[kind] = self.report.collapsed.get(kind, 0) + held
+        self._kept[spec] = [*kept, *(d for d in every if d.file != where)]
+        if spec in self._spec_diags:
+            self._spec_diags[spec] = ([], spec_errors) if spec_errors else _NO_DIAGNOSTICS
+        for b in self._backends_of[spec]:
+            errors = self._diags.pop((spec, b), _NO_DIAGNOSTICS)[1]
+            if errors:
+                self._diags[(spec, b)] = ([], errors)
 
     def _with_fix(self, d: Diagnostic, t: Task) -> Diagnostic:
         # The backend knows which of its options would do; the build knows where to set it.

@@ -16,6 +16,9 @@ class BuildReport:
     failed: list[str] = field(default_factory=list)  # "spec (backend)"
     errors: list[Diagnostic] = field(default_factory=list)
     warnings: list[Diagnostic] = field(default_factory=list)
+    # Warnings of each kind held back by build(warnings="kind"): counted in a
+    # kept one's "N more like it", and in the summary.
+    collapsed: dict[str, int] = field(default_factory=dict)
     internal: list[str] = field(default_factory=list)
     seconds: float = 0.0
     interrupted: str | None = None  # "SIGINT" (Ctrl-C) or "SIGTERM": queued jobs were dropped
@@ -33,7 +36,7 @@ class BuildReport:
         if self.removed:
             parts.append(f"{len(self.removed)} removed")
         parts.append(f"{len(self.failed)} failed")
-        parts.append(count_by_kind(self.warnings))
+        parts.append(count_by_kind(self.warnings, self.collapsed))
         if self.interrupted:
             parts.append(f"{self.not_run} not built")
             return f"pldc build: interrupted: {', '.join(parts)}; what was built is in place and recorded in {MANIFEST_NAME} ({self.seconds:.1f} s)"
