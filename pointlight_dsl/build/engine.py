@@ -163,12 +163,12 @@ class _Build:
                 sweep_scratch(self.outdir)
         said: set[str] = set()
         for t in tasks:  # reported in task order, not completion order; a spec's own diagnostics once
-            if t.spec not in said and t.spec in self._kept:
-                report.warnings.extend(self._kept[t.spec])
-            if t.spec not in said and t.spec in self._spec_diags:
+            if t.spec not in said:
                 said.add(t.spec)
-                report.warnings.extend(self._spec_diags[t.spec][0])
-                report.errors.extend(self._spec_diags[t.spec][1])
+                report.warnings.extend(self._kept.get(t.spec, ()))
+                spec_warnings, spec_errors = self._spec_diags.get(t.spec, _NO_DIAGNOSTICS)
+                report.warnings.extend(spec_warnings)
+                report.errors.extend(spec_errors)
             warnings, errors = self._diags.get((t.spec, t.backend), ([], []))
             report.warnings.extend(warnings)
             report.errors.extend(errors)
