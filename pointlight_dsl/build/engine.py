@@ -98,7 +98,7 @@ def build(
     return report
 
 
-_NO_DIAGNOSTICS: tuple[list, list] = ([], [])  # shared, never extended: the report copies from it
+_NO_DIAGNOSTICS: tuple[tuple, tuple] = ((), ())  # shared by every spec or job without any (tuples: never extended in place)
 
 
 class _Build:
@@ -120,8 +120,8 @@ class _Build:
         self.spec_root = spec_root_text(root, outdir)
         self.entries: dict[tuple[str, str], dict[str, Any]] = {}
         self.spec_info = manifest.PackedSpecs()  # spec -> its manifest record (what the index shows)
-        self._diags: dict[tuple[str, str], tuple[list, list]] = {}
-        self._spec_diags: dict[str, tuple[list, list]] = {}  # spec -> compiling it: (warnings, errors), said once
+        self._diags: dict[tuple[str, str], tuple[Sequence[Diagnostic], Sequence[Diagnostic]]] = {}
+        self._spec_diags: dict[str, tuple[Sequence[Diagnostic], Sequence[Diagnostic]]] = {}  # spec -> compiling it: (warnings, errors), said once
         self._conditions: dict[str, Any] = {}
         self._write_cost_s = 0.0
         self._last_write = 0.0
@@ -169,7 +169,7 @@ class _Build:
                 spec_warnings, spec_errors = self._spec_diags.get(t.spec, _NO_DIAGNOSTICS)
                 report.warnings.extend(spec_warnings)
                 report.errors.extend(spec_errors)
-            warnings, errors = self._diags.get((t.spec, t.backend), ([], []))
+            warnings, errors = self._diags.get((t.spec, t.backend), _NO_DIAGNOSTICS)
             report.warnings.extend(warnings)
             report.errors.extend(errors)
         live = set(spec_rels)
@@ -265,8 +265,7 @@ class _Build:
         errors = [self._with_fix(d.in_file(where) if d.file == t.spec else d, t) for d in result.errors]
         if self.werror and warnings:
             errors, warnings = [*errors, *as_errors(warnings)], []
-        if warnings or errors:  # most jobs have none: a library's thousands of empty pairs are not kept
-            self._diags[(t.spec, t.backend)] = (warnings, errors)
+        self._diags[(t.spec, t.backend)] = (warnings, errors)  # errors may grow below, in place
         spec_errors = self._spec_errors(result, t)
         if spec_errors:
             report.failed.append(f"{t.spec} ({t.backend})")
@@ -303,10 +302,19 @@ class _Build:
         self._record(final=False)
 
     def _settle(self, spec: str) -> None:
-        """Once a spec's last job is in, keep its warnings as they will be shown (with --warnings kind)."""
+        """Once a spec's last job is in: its warnings kept as they will be shown, and no empty pairs."""
         self._left[spec] = self._left.get(spec, 1) - 1
-        if self._left[spec] > 0 or self.warnings_mode == "all":
+        if self._left[spec] > 0:
             return
+        if self.warnings_mode != "all":
+            self._keep_shown(spec)
+        for b in self._backends_of.get(spec, ()):  # most jobs have no diagnostics: a library's thousands of empty pairs go
+            pair = self._diags.get((spec, b))
+            if pair is not None and not pair[0] and not pair[1]:
+                del self._diags[(spec, b)]
+
+    def _keep_shown(self, spec: str) -> None:
+        """A finished spec's warnings as --warnings kind shows them: one of each kind, the rest counted."""
         spec_warnings, spec_errors = self._spec_diags.get(spec, _NO_DIAGNOSTICS)
         every = list(spec_warnings)
         for b in self._backends_of[spec]:
@@ -325,11 +333,10 @@ class _Build:
                 self.report.collapsed[kind] = self.report.collapsed.get(kind, 0) + held
         self._kept[spec] = [*kept, *(d for d in every if d.file != where)]
         if spec in self._spec_diags:
-            self._spec_diags[spec] = ([], spec_errors) if spec_errors else _NO_DIAGNOSTICS
+            self._spec_diags[spec] = ((), spec_errors) if spec_errors else _NO_DIAGNOSTICS
         for b in self._backends_of[spec]:
-            errors = self._diags.pop((spec, b), _NO_DIAGNOSTICS)[1]
-            if errors:
-                self._diags[(spec, b)] = ([], errors)
+            if (spec, b) in self._diags:
+                self._diags[(spec, b)] = ((), self._diags[(spec, b)][1])
 
     def _with_fix(self, d: Diagnostic, t: Task) -> Diagnostic:
         # The backend knows which of its options would do; the build knows where to set it.
