@@ -234,3 +234,27 @@ def report_lines(errors: Sequence[Diagnostic], warnings: Sequence[Diagnostic], m
     if not quiet:
         lines += [str(d) for d in shown(warnings, mode)]
     return lines
+
+
+def moved_names(package: str, module: str):
+    """A package's ``__getattr__`` for names that moved from it into ``package.module``.
+
+    ``compiler``, ``design`` and ``methods`` were single modules before the
+    stage folders: ``pointlight_dsl.design.Design`` keeps working for one
+    release, with a DeprecationWarning naming the new path.
+    """
+
+    def __getattr__(name: str):
+        if name.startswith("__"):
+            raise AttributeError(name)
+        import importlib
+        import warnings
+
+        try:
+            value = getattr(importlib.import_module(f"{package}.{module}"), name)
+        except AttributeError:
+            raise AttributeError(f"module {package!r} has no attribute {name!r}") from None
+        warnings.warn(f"{package}.{name} moved to {package}.{module}.{name}; the old path goes in the next release", DeprecationWarning, stacklevel=2)
+        return value
+
+    return __getattr__
