@@ -11,8 +11,12 @@ For 13 dots with 3 harmonics per axis, 600 frames at 60 fps, at each size:
   (b) the encoder alone: the same ffmpeg encoding the same frames from a
       raw file with the same settings.  The frames are pldc's own: its
       lossless output (--lossless) decoded to raw grey; the settings are
-      the command line pldc gives ffmpeg, with the raw file as the input
-      instead of the pipe.  Both outputs are compared: the same bytes.
+      the command line pldc gives ffmpeg, with the raw grey file as the
+      input instead of the pipe (so this ffmpeg converts grey to yuv420p,
+      as it did for pldc until pldc drew yuv420p itself).
+  (d) the encoder with nothing left to do but encode: the same frames as a
+      raw yuv420p file, as pldc now sends them.  All outputs are compared:
+      the same bytes.
   (c) with --matplotlib, the baseline a researcher would write: matplotlib
       FuncAnimation of a scatter on black, saved with FFMpegWriter at the
       same x264 settings (in this process).
@@ -42,7 +46,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pointlight_dsl.backends import Job, default_options, mp4
+from pointlight_dsl.backends import Job, default_options, ffmpeg, mp4
 from pointlight_dsl.compiler.document import load
 from pointlight_dsl.evaluate import positions
 from pointlight_dsl.output import Outputs
@@ -241,12 +245,12 @@ def run_child(cmd: list[str]) -> tuple[float, float]:
     return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
-def encoder_from_file(display, spec: Path, size: str, raw: Path, out: Path) -> list[str]:
-    """The ffmpeg command pldc runs for this spec and size, reading ``raw`` instead of the pipe."""
+def encoder_from_file(display, spec: Path, size: str, raw: Path, out: Path, pix_fmt_in: str) -> list[str]:
+    """The ffmpeg command pldc runs for this spec and size, reading ``raw`` (in ``pix_fmt_in``) instead of the pipe."""
     from pointlight_dsl.spec.parser import read_source
 
     job = Job(display, Outputs(out), default_options("mp4", size=size), source=read_source(spec), quiet=True)
-    cmd = mp4.plan(job).settings.command(out)
+    cmd = dataclasses.replace(mp4.plan(job).settings, pix_fmt_in=pix_fmt_in).command(out)
     at = cmd.index("-i")
     assert cmd[at + 1] == "-"
     return cmd[: at + 1] + [str(raw)] + cmd[at + 2 :]
@@ -296,33 +300,41 @@ def main() -> None:
         goals = {"640x480": 1.3, "1920x1080": 1.1}
         for size in args.sizes.split(","):
             w, h = mp4.parse_size(size)
-            lossless, raw = tmp / "lossless.mkv", tmp / "frames.gray"
+            lossless, raw, raw_yuv = tmp / "lossless.mkv", tmp / "frames.gray", tmp / "frames.yuv"
             run_child(pldc + ["compile", str(spec), "--backend", "mp4", "-o", str(lossless), "--size", size, "--lossless", "--quiet"])
-            raw.write_bytes(decode_gray(lossless, w, h).tobytes())
+            grey = decode_gray(lossless, w, h)
+            raw.write_bytes(grey.tobytes())
             assert raw.stat().st_size == display.frame_count * w * h
+            with open(raw_yuv, "wb") as f:  # the frames as pldc sends them: tv-range Y, neutral chroma
+                chroma = bytes([ffmpeg.NEUTRAL_CHROMA]) * (2 * (w // 2) * (h // 2))
+                for frame in grey:
+                    f.write(ffmpeg.GREY_TO_TV_RANGE[frame].tobytes() + chroma)
+            del grey
             jobs = {
                 "a": pldc + ["compile", str(spec), "--backend", "mp4", "-o", str(tmp / "a.mp4"), "--size", size, "--quiet"],
-                "b": encoder_from_file(display, spec, size, raw, tmp / "b.mp4"),
+                "b": encoder_from_file(display, spec, size, raw, tmp / "b.mp4", "gray"),
+                "d": encoder_from_file(display, spec, size, raw_yuv, tmp / "d.mp4", "yuv420p"),
             }
             for cmd in jobs.values():  # untimed: bytecode written, files in the cache
                 run_child(cmd)
             load_before = load_average()
-            runs: dict[str, list[tuple[float, float]]] = {"a": [], "b": [], "c": []}
+            runs: dict[str, list[tuple[float, float]]] = {"a": [], "b": [], "d": [], "c": []}
             for i in range(args.repeat):
-                for key in "ab" if i % 2 == 0 else "ba":
+                for key in "abd" if i % 2 == 0 else "dba":
                     runs[key].append(run_child(jobs[key]))
                 if args.matplotlib:
                     plan = plan_for(display, size, tmp / "c.mp4")
                     runs["c"].append(timed(run_matplotlib, display, plan, tmp / "c.mp4"))
             load_after = load_average()
-            same = (tmp / "a.mp4").read_bytes() == (tmp / "b.mp4").read_bytes()
+            same = (tmp / "a.mp4").read_bytes() == (tmp / "b.mp4").read_bytes() == (tmp / "d.mp4").read_bytes()
             raw.unlink()
+            raw_yuv.unlink()
             wall = {k: [t for t, _ in v] for k, v in runs.items() if v}
             cpu = {k: [c for _, c in v] for k, v in runs.items() if v}
             med = {k: statistics.median(v) for k, v in wall.items()}
             pair = statistics.median(a / b for a, b in zip(wall["a"], wall["b"]))
             print(f"\n{size}  ({args.repeat} runs each; load average {load_before} before, {load_after} after)")
-            names = {"a": "(a) pldc, whole process", "b": "(b) ffmpeg from raw file", "c": "(c) matplotlib baseline"}
+            names = {"a": "(a) pldc, whole process", "b": "(b) ffmpeg from raw grey", "d": "(d) ffmpeg from raw yuv420p", "c": "(c) matplotlib baseline"}
             for k in wall:
                 print(f"  {names[k]:<26} wall {med[k]:7.3f} s (median; runs {', '.join(f'{t:.2f}' for t in wall[k])})   cpu {statistics.median(cpu[k]):6.2f} s")
             goal = goals.get(size)
@@ -331,7 +343,9 @@ def main() -> None:
                 f"{min(wall['a']) / min(wall['b']):.3f} of the fastest)" + (f"   goal <= {goal}" if goal else "")
             )
             print(f"  (a)/(b) cpu = {statistics.median(cpu['a']) / statistics.median(cpu['b']):.3f} (pldc and its ffmpeg against ffmpeg alone)")
-            print(f"  (a) and (b) wrote the same bytes: {'yes' if same else 'NO'}")
+            d_pair = statistics.median(a / d for a, d in zip(wall["a"], wall["d"]))
+            print(f"  (a)/(d) = {d_pair:.3f} (pairs; {med['a'] / med['d']:.3f} of the medians): against the encoder with no conversion to do")
+            print(f"  (a), (b) and (d) wrote the same bytes: {'yes' if same else 'NO'}")
             if "c" in wall:
                 print(f"  (c)/(a) = {med['c'] / med['a']:.2f} (medians)")
             print(f"  render only: {render_only_fps(display, plan_for(display, size, tmp / 'x.mp4')):,.0f} frames/s")

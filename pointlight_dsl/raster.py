@@ -108,6 +108,24 @@ def colour_lut(dot: tuple[int, ...], background: tuple[int, ...], subpixel: int 
     return np.rint(bg + frac * (fg - bg)).astype(np.uint8)
 
 
+def frame_ring(ring: int, frames_per_block: int, frame_shape: tuple[int, ...], background: np.ndarray, tail: bytes = b""):
+    """A renderer's buffers: ``ring`` blocks of frames filled with the background,
+    and a flat view (ring, n, pixels[, 3]) of every frame's pixels.
+
+    With ``tail``, each frame is followed in memory by those bytes (the
+    constant chroma planes of grey video), so that a block is whole frames as
+    the encoder reads them; the buffers are then (ring, n, frame bytes + tail).
+    """
+    channels = frame_shape[2] if len(frame_shape) == 3 else 1
+    pixels = frame_shape[0] * frame_shape[1]
+    raw = np.empty((ring, frames_per_block, pixels * channels + len(tail)), dtype=np.uint8)
+    raw[..., pixels * channels :] = np.frombuffer(tail, dtype=np.uint8)
+    flat = raw[..., : pixels * channels].reshape(ring, frames_per_block, pixels, channels)
+    flat[...] = background
+    flat = flat[..., 0] if channels == 1 else flat
+    return (raw if tail else raw.reshape((ring, frames_per_block) + frame_shape)), flat
+
+
 class DiscRenderer:
     """Draws frames of discs into a small ring of reusable frame buffers.
 
@@ -115,7 +133,9 @@ class DiscRenderer:
     (grey frames, shape (H, W)) or three (RGB frames, shape (H, W, 3)).
     ``canvas`` is the buffer's (width, height) when it must be larger than the
     picture (padding to even sizes); the picture sits in its top-left corner
-    and the rest stays background.
+    and the rest stays background.  ``levels`` (256 uint8, grey only) is a
+    table every value drawn goes through: frames come out as
+    ``levels[frame]`` would, at no cost a pixel (the encoder's own range).
     """
 
     def __init__(
@@ -125,6 +145,7 @@ class DiscRenderer:
         dot: tuple[int, ...] = (255,),
         background: tuple[int, ...] = (0,),
         canvas: tuple[int, int] | None = None,
+        levels: np.ndarray | None = None,
     ):
         if len(dot) != len(background) or len(dot) not in (1, 3):
             raise ValueError("dot and background must both be grey (1 value) or RGB (3 values)")
@@ -135,11 +156,15 @@ class DiscRenderer:
         self.canvas = canvas or (self.width, self.height)
         self.channels = len(dot)
         self.background = np.asarray(background, dtype=np.uint8)
+        self.lut = colour_lut(dot, background)
+        if levels is not None:
+            if self.channels != 1:
+                raise ValueError("levels apply to grey frames only")
+            self.background, self.lut = levels[self.background], levels[self.lut]
         self.r_cells = math.ceil(radius_px)
         self.k = 2 * self.r_cells + 1
         self.full = SUBPIXEL * SUBPIXEL
         self.counts = coverage_kernels(float(radius_px))
-        self.lut = colour_lut(dot, background)
         # Kernel values per sub-pixel offset, flattened to (Q, Q, K*K[, 3]).
         values = self.lut[self.counts.reshape(SUBPIXEL, SUBPIXEL, self.k * self.k)]
         self.values = values[..., 0] if self.channels == 1 else values
@@ -204,7 +229,11 @@ class DiscRenderer:
         return self.sample_blocks(samples(), frames_per_block, ring)
 
     def sample_blocks(
-        self, chunks: Iterable[tuple[int, int, np.ndarray, np.ndarray]], frames_per_block: int, ring: int = 3
+        self,
+        chunks: Iterable[tuple[int, int, np.ndarray, np.ndarray]],
+        frames_per_block: int,
+        ring: int = 3,
+        tail: bytes = b"",
     ) -> Iterator[np.ndarray]:
         """Yield frames in blocks (n, H, W[, 3]) of up to ``frames_per_block``.
 
@@ -213,14 +242,10 @@ class DiscRenderer:
         with no sample is blank.  The blocks come from a ring of ``ring``
         buffers: a yielded block stays untouched until ``ring - 1`` further
         blocks have been yielded, so a writer thread may still be sending it.
+        With ``tail``, see `frame_ring`: blocks are (n, bytes a frame).
         """
         w_canvas = self.canvas[0]
-        shape = (ring, frames_per_block) + self.frame_shape()
-        buffers = np.empty(shape, dtype=np.uint8)
-        buffers[...] = self.background
-        flat = buffers.reshape(ring, frames_per_block, -1, self.channels)
-        if self.channels == 1:
-            flat = flat[..., 0]
+        buffers, flat = frame_ring(ring, frames_per_block, self.frame_shape(), self.background, tail)
         drawn: list[np.ndarray | None] = [None] * (ring * frames_per_block)
         empty = np.zeros(0, dtype=np.int64)
         offsets = self._ky * w_canvas + self._kx

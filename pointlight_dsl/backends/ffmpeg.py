@@ -20,6 +20,13 @@ from ..signals import held_back
 # x264's output depends on its thread count: fixed, the same spec gives the same bytes everywhere.
 ENCODER_THREADS = 4
 
+# Grey 0..255 as ffmpeg's scaler writes it into yuv420p's limited ("tv") range,
+# with neutral chroma: pldc sends grey video already so, which spares ffmpeg
+# its conversion (about a quarter of the encoder's CPU for dots on black).
+# tests/test_mp4.py holds it to the scaler's output for every level.
+GREY_TO_TV_RANGE = np.rint(16 + np.arange(256) * (219 / 255)).astype(np.uint8)
+NEUTRAL_CHROMA = 128
+
 
 @dataclass(frozen=True)
 class EncoderSettings:
@@ -28,7 +35,7 @@ class EncoderSettings:
     width_px: int  # of the frames sent (already even where the format needs it)
     height_px: int
     frame_rate: Fraction
-    pix_fmt_in: str  # "gray" or "rgb24"
+    pix_fmt_in: str  # "gray", "rgb24", or "yuv420p": grey drawn through GREY_TO_TV_RANGE
     pix_fmt_out: str
     codec: str
     preset: str | None
@@ -38,6 +45,23 @@ class EncoderSettings:
     # x264's output depends on its thread count, which it would take from the
     # machine: fixed, the same spec gives the same bytes everywhere.
     threads: int = ENCODER_THREADS
+
+    @property
+    def frame_tail(self) -> bytes:
+        """What follows each frame's pixels in the stream: yuv420p's two chroma planes."""
+        if self.pix_fmt_in != "yuv420p":
+            return b""
+        return bytes([NEUTRAL_CHROMA]) * (2 * (self.width_px // 2) * (self.height_px // 2))
+
+    @property
+    def levels(self) -> np.ndarray | None:
+        """The table grey frames are drawn through for this input (None: as they are)."""
+        return GREY_TO_TV_RANGE if self.pix_fmt_in == "yuv420p" else None
+
+    @property
+    def frame_bytes(self) -> int:
+        """Bytes of one frame in the stream."""
+        return self.width_px * self.height_px * (3 if self.pix_fmt_in == "rgb24" else 1) + len(self.frame_tail)
 
     def command(self, path: Path | str) -> list[str]:
         """The ffmpeg command line that encodes raw frames from stdin to ``path``."""

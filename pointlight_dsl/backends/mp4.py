@@ -190,6 +190,10 @@ def plan(job) -> Plan:
     # Grey frames go as one byte a pixel: rgb24 would cost ~1.27x the encoding.
     pix_in = "gray" if grey else "rgb24"
     pix_out = getattr(o, "pix_fmt", None) or (pix_in if lossless else "yuv420p")
+    if grey and pix_out == "yuv420p":
+        # Drawn in yuv420p's own levels, so ffmpeg converts nothing: the same
+        # bytes out (ffmpeg.GREY_TO_TV_RANGE), a quarter less encoder CPU.
+        pix_in = "yuv420p"
 
     target = job.outputs.primary
     if target is None:
@@ -240,21 +244,21 @@ def plan(job) -> Plan:
     return Plan(width, height, radius, dot[:channels], bg[:channels], settings, o.fidelity, styles, patch)
 
 
-def renderer_for(display, p: Plan) -> DiscRenderer | ShapeRenderer:
-    """The renderer for a plan (the picture in the canvas's top-left corner)."""
+def renderer_for(display, p: Plan, levels: np.ndarray | None = None) -> DiscRenderer | ShapeRenderer:
+    """The renderer for a plan (the picture in the canvas's top-left corner), drawing through ``levels``."""
     mapping = PixelMapping(p.width_px, p.height_px, display.field)
+    canvas = (p.settings.width_px, p.settings.height_px)
     if p.looks is not None:
-        return ShapeRenderer(mapping, p.looks, len(p.dot), canvas=(p.settings.width_px, p.settings.height_px))
-    return DiscRenderer(mapping, p.radius_px, p.dot, p.background, canvas=(p.settings.width_px, p.settings.height_px))
+        return ShapeRenderer(mapping, p.looks, len(p.dot), canvas=canvas, levels=levels)
+    return DiscRenderer(mapping, p.radius_px, p.dot, p.background, canvas=canvas, levels=levels)
 
 
 def frames_per_block(settings: EncoderSettings) -> int:
-    bytes_per_frame = settings.width_px * settings.height_px * (1 if settings.pix_fmt_in == "gray" else 3)
-    return max(1, BLOCK_BYTES // bytes_per_frame)
+    return max(1, BLOCK_BYTES // settings.frame_bytes)
 
 
 def blocks(display, p: Plan) -> Iterator[np.ndarray]:
-    """The display's frames in blocks, ready for the encoder."""
+    """The display's frames in blocks (n, ...), as the encoder reads them (``p.settings.pix_fmt_in``)."""
     total = frame_total(display, p.fidelity)
     # Only the visible samples are evaluated and drawn (docs/format.md §7.3).
     chunks = (
@@ -262,8 +266,9 @@ def blocks(display, p: Plan) -> Iterator[np.ndarray]:
         for start, frames, dots, xy in iter_visible(display, CHUNK_FRAMES, p.fidelity)
     )
     # One buffer: each block is written out before the next is drawn.
-    out = renderer_for(display, p).sample_blocks(chunks, frames_per_block(p.settings), ring=1)
-    return out if p.photodiode is None else _with_patch(out, p.photodiode, p.dot)
+    s = p.settings
+    out = renderer_for(display, p, s.levels).sample_blocks(chunks, frames_per_block(s), ring=1, tail=s.frame_tail)
+    return out if p.photodiode is None else _with_patch(out, p.photodiode, s)
 
 
 def patch_reached(display, p: Plan) -> bool:
@@ -275,13 +280,17 @@ def patch_reached(display, p: Plan) -> bool:
     )
 
 
-def _with_patch(blocks_: Iterator[np.ndarray], patch, dot: tuple[int, ...]) -> Iterator[np.ndarray]:
+def _with_patch(blocks_: Iterator[np.ndarray], patch, settings: EncoderSettings) -> Iterator[np.ndarray]:
     """Each frame with the patch at its level: white on even frames, black on odd."""
     left, top, right, bottom = patch.box
+    w, h, levels = settings.width_px, settings.height_px, settings.levels
     count = 0
     for block in blocks_:
+        # A view of the pixels: with yuv420p's chroma after each frame, the first w*h bytes.
+        pictures = block[:, : w * h].reshape(len(block), h, w) if block.ndim == 2 else block
         for i in range(len(block)):
-            block[i, top:bottom, left:right] = patch.level(count + i)
+            level = patch.level(count + i)
+            pictures[i, top:bottom, left:right] = level if levels is None else levels[level]
         count += len(block)
         yield block
 

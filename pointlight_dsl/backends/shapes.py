@@ -31,7 +31,7 @@ import numpy as np
 
 from ..diagnostics import Diagnostic, SpecError
 from ..ir import Appearance, Display, Monitor
-from ..raster import PixelMapping
+from ..raster import PixelMapping, frame_ring
 
 W_STEPS = 4096
 GAUSS_CUT = 4.0  # sigmas
@@ -224,7 +224,7 @@ def quantised(w: np.ndarray) -> np.ndarray:
 class ShapeRenderer:
     """Frames of a display's dots in its `Looks`, into a ring of buffers (as `raster.DiscRenderer`)."""
 
-    def __init__(self, mapping: PixelMapping, looks_: Looks, channels: int, canvas: tuple[int, int] | None = None):
+    def __init__(self, mapping: PixelMapping, looks_: Looks, channels: int, canvas: tuple[int, int] | None = None, levels: np.ndarray | None = None):
         self.mapping = mapping
         self.looks = looks_
         self.width, self.height = mapping.width_px, mapping.height_px
@@ -232,6 +232,10 @@ class ShapeRenderer:
         self.channels = channels
         self.n_styles = len(looks_.styles)
         self.table = looks_.tables(channels)
+        if levels is not None:  # as DiscRenderer's: grey frames in the encoder's range
+            if channels != 1:
+                raise ValueError("levels apply to grey frames only")
+            self.table = levels[self.table]
         self.table_flat = self.table[:, 0] if channels == 1 else self.table
         self.background = self.table[0]
         self.style_of_dot = np.asarray(looks_.style_of_dot or (0,), dtype=np.int64)
@@ -293,14 +297,11 @@ class ShapeRenderer:
         self._acc[idx] = 0
         return idx
 
-    def sample_blocks(self, chunks: Iterable[tuple[int, int, np.ndarray, np.ndarray, np.ndarray]], frames_per_block: int, ring: int = 3) -> Iterator[np.ndarray]:
-        """Blocks (n, H, W[, 3]) of frames from ``(start, stop, frame_idx, dot_idx, xy)`` chunks."""
-        shape = (ring, frames_per_block) + self.frame_shape()
-        buffers = np.empty(shape, dtype=np.uint8)
-        buffers[...] = self.background
-        flat = buffers.reshape(ring, frames_per_block, -1, self.channels)
-        if self.channels == 1:
-            flat = flat[..., 0]
+    def sample_blocks(
+        self, chunks: Iterable[tuple[int, int, np.ndarray, np.ndarray, np.ndarray]], frames_per_block: int, ring: int = 3, tail: bytes = b""
+    ) -> Iterator[np.ndarray]:
+        """Blocks (n, H, W[, 3]) of frames from ``(start, stop, frame_idx, dot_idx, xy)`` chunks (``tail``: `raster.frame_ring`)."""
+        buffers, flat = frame_ring(ring, frames_per_block, self.frame_shape(), self.background, tail)
         drawn: list[np.ndarray | None] = [None] * (ring * frames_per_block)
         slot = 0
         for start, stop, frames, dots, xy in chunks:
