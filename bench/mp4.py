@@ -15,8 +15,11 @@ For 13 dots with 3 harmonics per axis, 600 frames at 60 fps, at each size:
       input instead of the pipe (so this ffmpeg converts grey to yuv420p,
       as it did for pldc until pldc drew yuv420p itself).
   (d) the encoder with nothing left to do but encode: the same frames as a
-      raw yuv420p file, as pldc now sends them.  All outputs are compared:
-      the same bytes.
+      raw yuv420p file, as pldc now sends them.
+  (e) the floor of any Python program that needs numpy: a fresh interpreter
+      that imports numpy, starts the same ffmpeg and pipes it (d)'s finished
+      frames from the file, as pldc's encoder writes them, and nothing else
+      (no spec, no drawing).  All outputs are compared: the same bytes.
   (c) with --matplotlib, the baseline a researcher would write: matplotlib
       FuncAnimation of a scatter on black, saved with FFMpegWriter at the
       same x264 settings (in this process).
@@ -222,6 +225,30 @@ def preset_study(display, size: str, repeat: int, tmp: Path) -> None:
         print(f"  {preset:<10} {crf:>3}  {t / medium[crf]:10.2f}  {size_b / 1024:9.0f}  {emax:14.3f} / {e99:.3f}  {dmax:17d} / {dmean:.4f}")
 
 
+# (e): only what any numpy program pays to hand frames to ffmpeg.
+FLOOR = r"""
+import os, subprocess, sys
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # as pldc asks
+import numpy
+raw, frame_bytes, cmd = sys.argv[1], int(sys.argv[2]), sys.argv[3:]
+p = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL)
+try:
+    import fcntl
+    fcntl.fcntl(p.stdin.fileno(), 1031, 1 << 20)  # F_SETPIPE_SZ, as pldc asks
+except OSError:
+    pass
+block = max(1, (1 << 21) // frame_bytes) * frame_bytes
+with open(raw, "rb", buffering=0) as f:
+    buf = bytearray(block)
+    while n := f.readinto(buf):
+        view = memoryview(buf)[:n]
+        while view:
+            view = view[os.write(p.stdin.fileno(), view):]
+p.stdin.close()
+sys.exit(p.wait())
+"""
+
+
 # Child processes write and reuse bytecode, as an installed pldc does.
 ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
 
@@ -315,18 +342,20 @@ def main() -> None:
                 "b": encoder_from_file(display, spec, size, raw, tmp / "b.mp4", "gray"),
                 "d": encoder_from_file(display, spec, size, raw_yuv, tmp / "d.mp4", "yuv420p"),
             }
+            piped = encoder_from_file(display, spec, size, Path("-"), tmp / "e.mp4", "yuv420p")
+            jobs["e"] = [sys.executable, "-c", FLOOR, str(raw_yuv), str(w * h * 3 // 2)] + piped
             for cmd in jobs.values():  # untimed: bytecode written, files in the cache
                 run_child(cmd)
             load_before = load_average()
-            runs: dict[str, list[tuple[float, float]]] = {"a": [], "b": [], "d": [], "c": []}
+            runs: dict[str, list[tuple[float, float]]] = {"a": [], "b": [], "d": [], "e": [], "c": []}
             for i in range(args.repeat):
-                for key in "abd" if i % 2 == 0 else "dba":
+                for key in "abde" if i % 2 == 0 else "edba":
                     runs[key].append(run_child(jobs[key]))
                 if args.matplotlib:
                     plan = plan_for(display, size, tmp / "c.mp4")
                     runs["c"].append(timed(run_matplotlib, display, plan, tmp / "c.mp4"))
             load_after = load_average()
-            same = (tmp / "a.mp4").read_bytes() == (tmp / "b.mp4").read_bytes() == (tmp / "d.mp4").read_bytes()
+            same = (tmp / "a.mp4").read_bytes() == (tmp / "b.mp4").read_bytes() == (tmp / "d.mp4").read_bytes() == (tmp / "e.mp4").read_bytes()
             raw.unlink()
             raw_yuv.unlink()
             wall = {k: [t for t, _ in v] for k, v in runs.items() if v}
@@ -334,9 +363,9 @@ def main() -> None:
             med = {k: statistics.median(v) for k, v in wall.items()}
             pair = statistics.median(a / b for a, b in zip(wall["a"], wall["b"]))
             print(f"\n{size}  ({args.repeat} runs each; load average {load_before} before, {load_after} after)")
-            names = {"a": "(a) pldc, whole process", "b": "(b) ffmpeg from raw grey", "d": "(d) ffmpeg from raw yuv420p", "c": "(c) matplotlib baseline"}
+            names = {"a": "(a) pldc, whole process", "b": "(b) ffmpeg from raw grey", "d": "(d) ffmpeg from raw yuv420p", "e": "(e) python+numpy piping (d)", "c": "(c) matplotlib baseline"}
             for k in wall:
-                print(f"  {names[k]:<26} wall {med[k]:7.3f} s (median; runs {', '.join(f'{t:.2f}' for t in wall[k])})   cpu {statistics.median(cpu[k]):6.2f} s")
+                print(f"  {names[k]:<28} wall {med[k]:7.3f} s (median; runs {', '.join(f'{t:.2f}' for t in wall[k])})   cpu {statistics.median(cpu[k]):6.2f} s")
             goal = goals.get(size)
             print(
                 f"  (a)/(b) = {pair:.3f} (median of back-to-back pairs; {med['a'] / med['b']:.3f} of the medians, "
@@ -345,7 +374,9 @@ def main() -> None:
             print(f"  (a)/(b) cpu = {statistics.median(cpu['a']) / statistics.median(cpu['b']):.3f} (pldc and its ffmpeg against ffmpeg alone)")
             d_pair = statistics.median(a / d for a, d in zip(wall["a"], wall["d"]))
             print(f"  (a)/(d) = {d_pair:.3f} (pairs; {med['a'] / med['d']:.3f} of the medians): against the encoder with no conversion to do")
-            print(f"  (a), (b) and (d) wrote the same bytes: {'yes' if same else 'NO'}")
+            e_pair = statistics.median(e / b for e, b in zip(wall["e"], wall["b"]))
+            print(f"  (e)/(b) = {e_pair:.3f} (pairs): the floor of a numpy program that only pipes finished frames; (a)/(e) = {med['a'] / med['e']:.3f} (medians): what pldc adds to it")
+            print(f"  (a), (b), (d) and (e) wrote the same bytes: {'yes' if same else 'NO'}")
             if "c" in wall:
                 print(f"  (c)/(a) = {med['c'] / med['a']:.2f} (medians)")
             print(f"  render only: {render_only_fps(display, plan_for(display, size, tmp / 'x.mp4')):,.0f} frames/s")

@@ -164,6 +164,31 @@ def top_help() -> str:
     )
 
 
+def help_width() -> int:
+    """The width argparse wraps help to: shutil.get_terminal_size's columns, less 2.
+
+    argparse asks shutil on every add_argument, and shutil brings bz2, lzma
+    and zlib with it (3 ms of every command's start); this is the same rule
+    (COLUMNS if set and positive, else the terminal's width, else 80).
+    """
+    try:
+        columns = int(os.environ.get("COLUMNS", "0"))
+    except ValueError:
+        columns = 0
+    if columns <= 0:
+        try:
+            columns = os.get_terminal_size(sys.__stdout__.fileno()).columns
+        except (AttributeError, ValueError, OSError):
+            columns = 0
+    return (columns or 80) - 2
+
+
+def _formatter(prog: str):
+    import argparse
+
+    return argparse.HelpFormatter(prog, width=help_width())
+
+
 def _dispatch(argv: list[str]) -> int:
     if not argv:
         sys.stderr.write(top_help())
@@ -184,7 +209,7 @@ def _dispatch(argv: list[str]) -> int:
         from .diagnostics import did_you_mean
 
         raise SpecError(Diagnostic(f"unknown command '{command}' (commands: {', '.join(COMMANDS)})", file="pldc", hint=did_you_mean(command, COMMANDS)))
-    parser = argparse.ArgumentParser(prog=f"pldc {command}", description=COMMANDS[command])
+    parser = argparse.ArgumentParser(prog=f"pldc {command}", description=COMMANDS[command], formatter_class=_formatter)
     if command in EXTERNAL_COMMANDS:
         import importlib
 
@@ -278,7 +303,7 @@ def _cmd_compile(parser: argparse.ArgumentParser, rest: list[str]) -> int:
     _add_max_samples(parser)
     # First find the backend (its options join the parser), then parse all;
     # --help waits for the second pass, so that it lists the backend's options.
-    first = argparse.ArgumentParser(add_help=False)
+    first = argparse.ArgumentParser(add_help=False, formatter_class=_formatter)
     first.add_argument("--backend", "-b")
     first.add_argument("-o", "--output")
     known, _ = first.parse_known_args(rest)

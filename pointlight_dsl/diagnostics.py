@@ -21,6 +21,7 @@ from typing import Iterable, Mapping, Sequence
 
 @dataclass(frozen=True)
 class Diagnostic:
+    """One problem or warning: what is wrong, where (file, JSON pointer, line and column) and a hint."""
     message: str
     file: str | None = None
     pointer: str | None = None  # JSON pointer into the spec, "/dot/2/x/0/freq"

@@ -36,6 +36,7 @@ import numpy as np
 
 @dataclass(frozen=True)
 class PixelMapping:
+    """The field scaled uniformly into a width_px x height_px picture, centred, y down."""
     width_px: int
     height_px: int
     field: tuple[float, float]

@@ -95,3 +95,28 @@ def test_pldc_asks_numpy_for_one_blas_thread_unless_told(given, expected):
         env["OPENBLAS_NUM_THREADS"] = given
     done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, env=env, timeout=60)
     assert done.returncode == 0 and f"threads {expected}" in done.stdout, done.stdout + done.stderr
+
+
+@pytest.mark.parametrize("columns", ["", "0", "60", "wide", "200"])
+def test_help_wraps_where_argparse_would(columns, monkeypatch):
+    import shutil
+
+    from pointlight_dsl import cli
+
+    monkeypatch.setenv("COLUMNS", columns)
+    assert cli.help_width() == shutil.get_terminal_size().columns - 2
+
+
+def test_a_compile_does_not_import_shutil_for_the_help_width(tmp_path):
+    # argparse's own formatter imports shutil (with bz2 and lzma) on every add_argument.
+    spec = tmp_path / "one.toml"
+    spec.write_text('pointlight = 1\n[display]\nname = "one"\nsamples_per_cycle = 4\ncycles = 1\n[[dot]]\nmotion = "circle(r=40)"\n')
+    out = tmp_path / "one.csv"
+    probe = (
+        f"import sys\nfrom pointlight_dsl.cli import main\nassert main(['compile', {str(spec)!r}, '-o', {str(out)!r}, '-q']) == 0\n"
+        "print('loaded:', *(m for m in ('shutil', 'lzma', 'bz2') if m in sys.modules))"
+    )
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, env=env, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.rsplit("loaded:", 1)[1].split() == []

@@ -36,6 +36,7 @@ if TYPE_CHECKING:
 
 @dataclass(frozen=True)
 class Backend:
+    """A registry entry: the module that renders it, imported only when used, and what it writes."""
     name: str
     module: str
     summary: str

@@ -26,6 +26,7 @@ BASE_MEMORY_BYTES = 64 * 1024**2  # the interpreter, numpy, the IR
 
 @dataclass(frozen=True)
 class Estimate:
+    """What a job would write and hold, worked out before it runs (to refuse absurd sizes up front)."""
     output_bytes: int
     memory_bytes: int
 

@@ -49,6 +49,7 @@ def max_samples_default() -> int:
 
 @dataclass(frozen=True)
 class Compiled:
+    """A compiled spec: the display, the source it came from, and the warnings raised on the way."""
     display: ir.Display
     source: Source
     warnings: tuple[Diagnostic, ...]

@@ -75,6 +75,7 @@ SCHEMA: dict[str, Any] = {
 
 @dataclass(frozen=True)
 class Apparatus:
+    """The viewing geometry of [apparatus]: distance and field width in cm, and the screen if given."""
     distance_cm: float
     field_width_cm: float
     screen_px: tuple[int, int] | None = None

@@ -55,6 +55,7 @@ def angle_cycles(value: float | int | str) -> float:
 
 @dataclass(frozen=True)
 class Call:
+    """One parsed call such as ``cycloid(k=2)``: its name, arguments and where it stood."""
     name: str
     args: tuple  # positional values
     kwargs: tuple[tuple[str, Any], ...]

@@ -32,6 +32,7 @@ OVERRIDES: dict[str, int] = {}
 
 @dataclass(frozen=True)
 class Cap:
+    """A size limit with its default and the environment variable that overrides it."""
     name: str  # what it limits, for messages
     env: str  # the environment variable that overrides the default
     default: int

@@ -32,6 +32,7 @@ MAX_WHOLE = 1000
 
 @dataclass(frozen=True)
 class Param:
+    """One parameter of a macro: its kind, default and bounds, as the schema and the parser check them."""
     name: str
     kind: str  # "number", "whole" (an integer) or "angle" (a phase-like value with units)
     doc: str
@@ -65,6 +66,7 @@ def _num(x: float) -> str:
 
 @dataclass(frozen=True)
 class Macro:
+    """A named motion (``circle``, ``cycloid(k)``, ...): its parameters and the components it expands to."""
     name: str
     params: tuple[Param, ...]
     doc: str
