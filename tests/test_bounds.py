@@ -366,9 +366,11 @@ def test_a_build_out_of_threads_or_memory_names_its_specs(tmp_path, workers, mar
     assert "Traceback" not in r.stderr and "internal error" not in r.stderr, r.stderr
     if r.returncode == 2:
         problems = [line for line in r.stderr.splitlines() if ": error: " in line]
-        # Each spec named; a cluster that could not start at all has no spec to name, only itself.
+        # Each spec named; a cluster that could not start at all has no spec to
+        # name, only itself; a library folder that could not even be listed, itself.
         cluster = "pldc build: error: the local Dask cluster of 2 workers could not start: "
-        assert problems and all(line.startswith(("lib/a.toml", "lib/b.toml", cluster)) for line in problems), r.stderr
+        unlisted = "lib: error: cannot list this folder: "
+        assert problems and all(line.startswith(("lib/a.toml", "lib/b.toml", cluster, unlisted)) for line in problems), r.stderr
     assert not (tmp_path / "out" / ".pldc-scratch").exists()
 
 

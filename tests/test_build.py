@@ -168,6 +168,25 @@ def test_removed_spec_and_renamed_display_lose_their_outputs(tree, tmp_path):
     assert cli.main(["verify", str(out)]) == 0
 
 
+def test_a_folder_that_cannot_be_listed_stops_the_build_and_keeps_its_outputs(tree, tmp_path, capsys, monkeypatch):
+    # os.walk would skip it silently: its specs would look deleted and their
+    # outputs would go.  (Root can list any folder, so the refusal is the OS's, simulated.)
+    out = tmp_path / "out"
+    run_build(tree, out, ["csv"])
+    before = snapshot(out)
+    scandir = os.scandir
+
+    def refusing(path=".", *rest):
+        if Path(path) == tree / "b":
+            raise PermissionError(13, "Permission denied", str(path))
+        return scandir(path, *rest)
+
+    monkeypatch.setattr(os, "scandir", refusing)
+    assert cli.main(["build", str(tree), "--out", str(out), "--backend", "csv", "-j", "1"]) == 2
+    assert capsys.readouterr().err.splitlines() == [f"{tree / 'b'}: error: cannot list this folder: Permission denied"]
+    assert snapshot(out) == before
+
+
 def test_bad_spec_is_reported_and_the_others_still_build(tree, tmp_path, capsys):
     out = tmp_path / "out"
     bad = tree / "a" / "bad.toml"

@@ -70,3 +70,4 @@ def test_only_grey_into_yuv420p_is_drawn_in_its_levels(tmp_path, options, pix_fm
     assert settings.pix_fmt_in == pix_fmt_in
     assert (settings.levels is not None) == (pix_fmt_in == "yuv420p")
     assert settings.frame_bytes == settings.width_px * settings.height_px * {"gray": 1, "rgb24": 3, "yuv420p": 1.5}[pix_fmt_in]
+

@@ -96,6 +96,23 @@ def test_mp4_holds_each_frame_for_its_refreshes(streams, tmp_path, pldc):
         assert np.array_equal(got, want)
 
 
+def test_mp4_is_the_video_ffmpeg_makes_from_the_grey_frames(streams, tmp_path, pldc):
+    # The frames go to ffmpeg in yuv420p's own levels (backends/ffmpeg.py): the same file.
+    import dataclasses
+
+    from pointlight_dsl.backends.ffmpeg import Encoder
+    from pointlight_dsl.historical.terak_replay import video_settings
+
+    assert pldc("terak-replay", streams / "s.tfs", "-o", tmp_path / "s.mp4", "--scale", "2").code == 0
+    grey = dataclasses.replace(video_settings(2), pix_fmt_in="gray")
+    with Encoder(grey, tmp_path / "grey.mp4") as enc:
+        for frame in open_stream(streams / "s.tfs"):
+            picture = frame.pixels.repeat(2, axis=0).repeat(2, axis=1).astype(np.uint8) * 255
+            for _ in range(frame.refreshes):
+                enc.write(picture)
+    assert (tmp_path / "s.mp4").read_bytes() == (tmp_path / "grey.mp4").read_bytes()
+
+
 def test_bad_inputs(tmp_path, streams, pldc):
     data = (streams / "s.fb").read_bytes()
     (tmp_path / "short.fb").write_bytes(data[:-1])

@@ -58,6 +58,13 @@ class EncoderSettings:
         """The table grey frames are drawn through for this input (None: as they are)."""
         return GREY_TO_TV_RANGE if self.pix_fmt_in == "yuv420p" else None
 
+    def from_grey(self, picture: np.ndarray) -> np.ndarray:
+        """A grey picture (H, W) of uint8 as this input reads it (``levels`` and ``frame_tail`` applied)."""
+        if self.levels is None:
+            return picture
+        tail = np.frombuffer(self.frame_tail, dtype=np.uint8)
+        return np.concatenate([self.levels[picture].reshape(-1), tail])
+
     @property
     def frame_bytes(self) -> int:
         """Bytes of one frame in the stream."""

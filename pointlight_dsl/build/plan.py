@@ -83,17 +83,24 @@ def job_key(spec_sha256: str, backend: str, options: dict[str, Any], compiler_ve
     return hashlib.sha256(blob.encode()).hexdigest()
 
 
+def _unreadable(error: OSError) -> None:
+    # os.walk skips a folder it cannot list unless told: the build would then
+    # take that folder's specs for deleted and remove their outputs.
+    raise SpecError(Diagnostic(f"cannot list this folder: {error.strerror or error}", file=str(error.filename or "")))
+
+
 def discover(root: Path, exclude: Sequence[Path] = ()) -> list[Path]:
     """Every spec file under ``root`` (recursive), in a stable order.
 
     Hidden folders, build manifests and configurations and the ``exclude`` folders (the build's
     own OUTDIR, when it lies inside ``root``) are skipped.  Symbolic links to
-    folders are not followed (no loops); only regular files are specs.
+    folders are not followed (no loops); only regular files are specs.  A
+    folder that cannot be listed is a SpecError, not a folder without specs.
     """
     root = Path(root)
     skip = [Path(e).resolve() for e in exclude]
     found = []
-    for folder, dirs, files in os.walk(root, followlinks=False):
+    for folder, dirs, files in os.walk(root, onerror=_unreadable, followlinks=False):
         here = Path(folder)
         rel = here.relative_to(root)
         if len(rel.parts) > MAX_FOLDER_DEPTH:

@@ -17,7 +17,7 @@ import struct
 import zlib
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterator
+from typing import TYPE_CHECKING, Iterator
 
 import numpy as np
 
@@ -25,6 +25,9 @@ from ..backends import terak
 from ..diagnostics import Diagnostic, SpecError
 from ..spec.limits import STREAM_BYTES, open_regular
 from ..output import Outputs
+
+if TYPE_CHECKING:
+    from ..backends.ffmpeg import EncoderSettings
 
 # A frame shown longer than a minute is an edited stream, not a display.
 MAX_REFRESHES = 3600
@@ -346,34 +349,41 @@ def video_frames(info: StreamInfo) -> int:
     return info.frames * max(1, math.ceil(terak.REFRESH_HZ / info.frame_rate_hz)) if info.frame_rate_hz > 0 else info.frames
 
 
-def write_mp4(stream: Stream, target: Path, scale: int = 1) -> int:
-    """A 60 fps H.264 video, each frame repeated for its refreshes; returns frames written.
-
-    Encoded by the mp4 backend's `Encoder`: ffmpeg's failures are reported,
-    Ctrl-C stops it, and the bytes do not depend on the machine.
-    """
+def video_settings(scale: int = 1) -> EncoderSettings:
+    """What ffmpeg is told for a replay's video: 60 fps H.264, at ``scale`` times the screen's size."""
     from fractions import Fraction
 
-    from ..backends.mp4 import Encoder, EncoderSettings
+    from ..backends.mp4 import EncoderSettings
 
-    settings = EncoderSettings(
+    return EncoderSettings(
         width_px=W * scale,
         height_px=H * scale,
         frame_rate=Fraction(terak.REFRESH_HZ),
-        pix_fmt_in="gray",
+        pix_fmt_in="yuv420p",  # drawn in its levels: ffmpeg converts nothing (backends/ffmpeg.py)
         pix_fmt_out="yuv420p",
         codec="libx264",
         preset="veryfast",
         crf=10,  # one-bit pictures: a low CRF keeps the block edges clean at small cost
         container="mp4",
     )
+
+
+def write_mp4(stream: Stream, target: Path, scale: int = 1) -> int:
+    """A 60 fps H.264 video, each frame repeated for its refreshes; returns frames written.
+
+    Encoded by the mp4 backend's `Encoder`: ffmpeg's failures are reported,
+    Ctrl-C stops it, and the bytes do not depend on the machine.
+    """
+    from ..backends.mp4 import Encoder
+
+    settings = video_settings(scale)
     written = 0
     # An edited stream may hold its frames longer than its rate says (up to
     # a minute each): the refreshes are counted against the estimate as written.
     allowed = 2 * video_frames(stream.info) + terak.REFRESH_HZ
     with Outputs(target) as outputs, Encoder(settings, outputs.temp_path(), shown_as=str(target)) as encoder:
         for frame in stream:
-            picture = _scaled(frame.pixels, scale).astype(np.uint8) * 255
+            picture = settings.from_grey(_scaled(frame.pixels, scale).astype(np.uint8) * 255)
             if written + frame.refreshes > allowed:
                 raise SpecError(
                     Diagnostic(
