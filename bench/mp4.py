@@ -17,9 +17,9 @@ For 13 dots with 3 harmonics per axis, 600 frames at 60 fps, at each size:
   (d) the encoder with nothing left to do but encode: the same frames as a
       raw yuv420p file, as pldc now sends them.
   (e) the floor of any Python program that needs numpy: a fresh interpreter
-      that imports numpy, starts the same ffmpeg and pipes it (d)'s finished
-      frames from the file, as pldc's encoder writes them, and nothing else
-      (no spec, no drawing).  All outputs are compared: the same bytes.
+      that imports numpy, starts the same ffmpeg and has the kernel move
+      (d)'s finished frames from the file into the pipe (sendfile, no copy
+      through the process), and nothing else (no spec, no drawing).  All outputs are compared: the same bytes.
   (c) with --matplotlib, the baseline a researcher would write: matplotlib
       FuncAnimation of a scatter on black, saved with FFMpegWriter at the
       same x264 settings (in this process).
@@ -230,20 +230,19 @@ FLOOR = r"""
 import os, subprocess, sys
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # as pldc asks
 import numpy
-raw, frame_bytes, cmd = sys.argv[1], int(sys.argv[2]), sys.argv[3:]
+raw, cmd = sys.argv[1], sys.argv[2:]
 p = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL)
 try:
     import fcntl
     fcntl.fcntl(p.stdin.fileno(), 1031, 1 << 20)  # F_SETPIPE_SZ, as pldc asks
 except OSError:
     pass
-block = max(1, (1 << 21) // frame_bytes) * frame_bytes
+# sendfile: the kernel moves the file's cached pages into the pipe, no copy
+# through this process, so the floor pays no more than pldc's own write.
 with open(raw, "rb", buffering=0) as f:
-    buf = bytearray(block)
-    while n := f.readinto(buf):
-        view = memoryview(buf)[:n]
-        while view:
-            view = view[os.write(p.stdin.fileno(), view):]
+    offset, size = 0, os.fstat(f.fileno()).st_size
+    while offset < size:
+        offset += os.sendfile(p.stdin.fileno(), f.fileno(), offset, min(1 << 21, size - offset))
 p.stdin.close()
 sys.exit(p.wait())
 """
@@ -343,7 +342,7 @@ def main() -> None:
                 "d": encoder_from_file(display, spec, size, raw_yuv, tmp / "d.mp4", "yuv420p"),
             }
             piped = encoder_from_file(display, spec, size, Path("-"), tmp / "e.mp4", "yuv420p")
-            jobs["e"] = [sys.executable, "-c", FLOOR, str(raw_yuv), str(w * h * 3 // 2)] + piped
+            jobs["e"] = [sys.executable, "-c", FLOOR, str(raw_yuv)] + piped
             for cmd in jobs.values():  # untimed: bytecode written, files in the cache
                 run_child(cmd)
             load_before = load_average()
