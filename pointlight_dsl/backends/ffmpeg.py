@@ -153,6 +153,8 @@ class Encoder:
         # Set before anything can fail: a signal may stop _start at any line.
         self._proc = None
         self._log = None
+        self._splice = None
+        self._held = None  # the last block whose pages the pipe may still hold
 
     def _start(self) -> None:
         self._log = _log_file()
@@ -172,14 +174,24 @@ class Encoder:
                 start_new_session=True,
             )
             self._fd = self._proc.stdin.fileno()
-            _grow_pipe(self._fd)
+            self._pipe_bytes = _grow_pipe(self._fd)
+            self._splice = _vmsplice() if self._pipe_bytes else None
 
     def write(self, block: np.ndarray) -> None:
-        """Send a C-contiguous block of frames."""
-        view = memoryview(block).cast("B")
+        """Send a C-contiguous block of frames.
+
+        A block at least as large as the pipe goes without a copy where Linux
+        offers vmsplice: the pipe takes the block's pages and ffmpeg reads them
+        from the caller's memory.  Once such a block is all in, every earlier
+        block has been read (the pipe holds no more than that one's pages), so
+        a caller may draw into a block's buffer again once it has written
+        another block as large: mp4's blocks are all one size but the last,
+        from a ring of two buffers.  The last block sent so is held here
+        until ffmpeg has finished.
+        """
         try:
-            while view:
-                view = view[os.write(self._fd, view) :]
+            if send(self._fd, block, self._splice, self._pipe_bytes):
+                self._held = block
         except BrokenPipeError:  # ffmpeg has stopped: say why
             self._raise_failure()
 
@@ -204,6 +216,7 @@ class Encoder:
                 pass
         if self._log is not None:
             self._log.close()
+        self._held = None
 
     def _raise_failure(self) -> None:
         if self._proc.poll() is None:
@@ -238,6 +251,27 @@ class Encoder:
             self.kill()
 
 
+def send(fd: int, block, splice=None, pipe_bytes: int | None = None) -> bool:
+    """Write all of a C-contiguous ``block`` to the pipe ``fd``; whether it went uncopied.
+
+    With ``splice`` (`_vmsplice`), a block of at least ``pipe_bytes`` (the
+    pipe's size) is handed over as pages: once all of it is in, the pipe holds
+    nothing older.  A smaller block is copied, so it is free at once.
+    """
+    view = memoryview(block).cast("B")
+    if splice is not None and pipe_bytes and len(view) >= pipe_bytes:
+        address, done = np.frombuffer(view, dtype=np.uint8).ctypes.data, 0
+        while done < len(view):
+            try:
+                done += splice(fd, address + done, len(view) - done)
+            except InterruptedError:
+                continue  # a signal: its handler runs here (Ctrl-C raises), as os.write's would
+        return True
+    while view:
+        view = view[os.write(fd, view) :]
+    return False
+
+
 def _log_file():
     """An anonymous file for ffmpeg's messages: in memory where Linux offers it."""
     try:
@@ -248,11 +282,44 @@ def _log_file():
         return tempfile.TemporaryFile()
 
 
-def _grow_pipe(fd: int) -> None:
-    """Ask for a 1 MiB pipe (Linux) so ffmpeg reads a frame in one go."""
+def _grow_pipe(fd: int) -> int | None:
+    """Ask for a 1 MiB pipe (Linux) so ffmpeg reads a frame in one go; its size in bytes, if known."""
     try:
         import fcntl
 
-        fcntl.fcntl(fd, 1031, 1 << 20)  # F_SETPIPE_SZ
+        try:
+            fcntl.fcntl(fd, 1031, 1 << 20)  # F_SETPIPE_SZ
+        except OSError:
+            pass  # over /proc/sys/fs/pipe-max-size: the pipe keeps its size
+        return fcntl.fcntl(fd, 1032)  # F_GETPIPE_SZ
     except (ImportError, OSError):
-        pass
+        return None
+
+
+@lru_cache(maxsize=1)
+def _vmsplice():
+    """libc's vmsplice(fd, address, length) -> bytes taken, or None where there is none.
+
+    ctypes is already loaded with numpy, so this costs no import.
+    """
+    try:
+        import ctypes
+
+        call = ctypes.CDLL(None, use_errno=True).vmsplice
+    except (ImportError, OSError, AttributeError):
+        return None
+
+    class IoVec(ctypes.Structure):
+        _fields_ = [("base", ctypes.c_void_p), ("length", ctypes.c_size_t)]
+
+    call.argtypes = [ctypes.c_int, ctypes.POINTER(IoVec), ctypes.c_ulong, ctypes.c_uint]
+    call.restype = ctypes.c_ssize_t
+
+    def splice(fd: int, address: int, length: int) -> int:
+        taken = call(fd, ctypes.byref(IoVec(address, length)), 1, 0)
+        if taken < 0:
+            err = ctypes.get_errno()
+            raise OSError(err, os.strerror(err))  # EPIPE is BrokenPipeError, EINTR InterruptedError
+        return taken
+
+    return splice

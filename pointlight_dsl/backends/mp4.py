@@ -265,9 +265,10 @@ def blocks(display, p: Plan) -> Iterator[np.ndarray]:
         (start, min(start + CHUNK_FRAMES, total), frames, dots, xy) if p.looks is not None else (start, min(start + CHUNK_FRAMES, total), frames, xy)
         for start, frames, dots, xy in iter_visible(display, CHUNK_FRAMES, p.fidelity)
     )
-    # One buffer: each block is written out before the next is drawn.
+    # Two buffers: the encoder may hand a block to ffmpeg without a copy, and
+    # then its memory is ffmpeg's to read until the next block is written.
     s = p.settings
-    out = renderer_for(display, p, s.levels).sample_blocks(chunks, frames_per_block(s), ring=1, tail=s.frame_tail)
+    out = renderer_for(display, p, s.levels).sample_blocks(chunks, frames_per_block(s), ring=2, tail=s.frame_tail)
     return out if p.photodiode is None else _with_patch(out, p.photodiode, s)
 
 
