@@ -23,7 +23,7 @@ ENCODER_THREADS = 4
 # Grey 0..255 as ffmpeg's scaler writes it into yuv420p's limited ("tv") range,
 # with neutral chroma: pldc sends grey video already so, which spares ffmpeg
 # its conversion (about a quarter of the encoder's CPU for dots on black).
-# tests/test_mp4.py holds it to the scaler's output for every level.
+# tests/test_mp4_levels.py holds it to the scaler's output for every level.
 GREY_TO_TV_RANGE = np.rint(16 + np.arange(256) * (219 / 255)).astype(np.uint8)
 NEUTRAL_CHROMA = 128
 
@@ -153,7 +153,7 @@ class Encoder:
         # Set before anything can fail: a signal may stop _start at any line.
         self._proc = None
         self._log = None
-        self._splice = None
+        self._splice, self._pipe_bytes = None, None
         self._held = None  # the last block whose pages the pipe may still hold
 
     def _start(self) -> None:
