@@ -234,7 +234,7 @@ raw, cmd = sys.argv[1], sys.argv[2:]
 p = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL)
 try:
     import fcntl
-    fcntl.fcntl(p.stdin.fileno(), 1031, 1 << 20)  # F_SETPIPE_SZ, as pldc asks
+    fcntl.fcntl(p.stdin.fileno(), fcntl.F_SETPIPE_SZ, 1 << 20)  # as pldc asks
 except OSError:
     pass
 # sendfile: the kernel moves the file's cached pages into the pipe, no copy

@@ -109,6 +109,16 @@ def colour_lut(dot: tuple[int, ...], background: tuple[int, ...], subpixel: int 
     return np.rint(bg + frac * (fg - bg)).astype(np.uint8)
 
 
+def stored(values: np.ndarray, stored_as: np.ndarray | None, channels: int) -> np.ndarray:
+    """Grey ``values`` as the bytes they are stored as: a renderer's colour table
+    through ``stored_as`` (256 uint8: an encoder's own range), before any drawing."""
+    if stored_as is None:
+        return values
+    if channels != 1:
+        raise ValueError("stored_as applies to grey frames only")
+    return stored_as[values]
+
+
 def frame_ring(ring: int, frames_per_block: int, frame_shape: tuple[int, ...], background: np.ndarray, tail: bytes = b""):
     """A renderer's buffers: ``ring`` blocks of frames filled with the background,
     and a flat view (ring, n, pixels[, 3]) of every frame's pixels.
@@ -134,9 +144,9 @@ class DiscRenderer:
     (grey frames, shape (H, W)) or three (RGB frames, shape (H, W, 3)).
     ``canvas`` is the buffer's (width, height) when it must be larger than the
     picture (padding to even sizes); the picture sits in its top-left corner
-    and the rest stays background.  ``levels`` (256 uint8, grey only) is a
-    table every value drawn goes through: frames come out as
-    ``levels[frame]`` would, at no cost a pixel (the encoder's own range).
+    and the rest stays background.  ``stored_as`` (see `stored`) is the byte
+    each grey value is stored as: frames come out as ``stored_as[frame]``
+    would, at no cost a pixel.
     """
 
     def __init__(
@@ -146,7 +156,7 @@ class DiscRenderer:
         dot: tuple[int, ...] = (255,),
         background: tuple[int, ...] = (0,),
         canvas: tuple[int, int] | None = None,
-        levels: np.ndarray | None = None,
+        stored_as: np.ndarray | None = None,
     ):
         if len(dot) != len(background) or len(dot) not in (1, 3):
             raise ValueError("dot and background must both be grey (1 value) or RGB (3 values)")
@@ -156,12 +166,8 @@ class DiscRenderer:
         self.width, self.height = mapping.width_px, mapping.height_px
         self.canvas = canvas or (self.width, self.height)
         self.channels = len(dot)
-        self.background = np.asarray(background, dtype=np.uint8)
-        self.lut = colour_lut(dot, background)
-        if levels is not None:
-            if self.channels != 1:
-                raise ValueError("levels apply to grey frames only")
-            self.background, self.lut = levels[self.background], levels[self.lut]
+        self.background = stored(np.asarray(background, dtype=np.uint8), stored_as, self.channels)
+        self.lut = stored(colour_lut(dot, background), stored_as, self.channels)
         self.r_cells = math.ceil(radius_px)
         self.k = 2 * self.r_cells + 1
         self.full = SUBPIXEL * SUBPIXEL

@@ -68,6 +68,6 @@ def test_the_video_is_the_one_ffmpeg_makes_from_the_same_grey_frames(tmp_path, o
 def test_only_grey_into_yuv420p_is_drawn_in_its_levels(tmp_path, options, pix_fmt_in):
     settings = mp4.plan(_job(tmp_path / "x.mp4", **options)).settings
     assert settings.pix_fmt_in == pix_fmt_in
-    assert (settings.levels is not None) == (pix_fmt_in == "yuv420p")
+    assert (settings.stored_as is not None) == (pix_fmt_in == "yuv420p")
     assert settings.frame_bytes == settings.width_px * settings.height_px * {"gray": 1, "rgb24": 3, "yuv420p": 1.5}[pix_fmt_in]
 

@@ -19,7 +19,6 @@ import pytest
 
 from pointlight_dsl.backends import ffmpeg
 
-F_SETPIPE_SZ, F_GETPIPE_SZ = 1031, 1032
 splice = ffmpeg._vmsplice()
 needs_vmsplice = pytest.mark.skipif(splice is None, reason="no vmsplice on this system")
 
@@ -33,8 +32,8 @@ def page_aligned(nbytes: int) -> np.ndarray:
 
 def small_pipe() -> tuple[int, int, int]:
     r, w = os.pipe()
-    fcntl.fcntl(w, F_SETPIPE_SZ, 65536)
-    return r, w, fcntl.fcntl(w, F_GETPIPE_SZ)
+    fcntl.fcntl(w, fcntl.F_SETPIPE_SZ, 65536)
+    return r, w, fcntl.fcntl(w, fcntl.F_GETPIPE_SZ)
 
 
 @needs_vmsplice

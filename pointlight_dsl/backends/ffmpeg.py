@@ -9,7 +9,7 @@ import re
 import subprocess
 from dataclasses import dataclass, field
 from fractions import Fraction
-from functools import lru_cache
+from functools import cached_property, lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -35,7 +35,7 @@ class EncoderSettings:
     width_px: int  # of the frames sent (already even where the format needs it)
     height_px: int
     frame_rate: Fraction
-    pix_fmt_in: str  # "gray", "rgb24", or "yuv420p": grey drawn through GREY_TO_TV_RANGE
+    pix_fmt_in: str  # "gray", "rgb24", or "yuv420p": grey stored as GREY_TO_TV_RANGE
     pix_fmt_out: str
     codec: str
     preset: str | None
@@ -46,7 +46,7 @@ class EncoderSettings:
     # machine: fixed, the same spec gives the same bytes everywhere.
     threads: int = ENCODER_THREADS
 
-    @property
+    @cached_property
     def frame_tail(self) -> bytes:
         """What follows each frame's pixels in the stream: yuv420p's two chroma planes."""
         if self.pix_fmt_in != "yuv420p":
@@ -54,16 +54,15 @@ class EncoderSettings:
         return bytes([NEUTRAL_CHROMA]) * (2 * (self.width_px // 2) * (self.height_px // 2))
 
     @property
-    def levels(self) -> np.ndarray | None:
-        """The table grey frames are drawn through for this input (None: as they are)."""
+    def stored_as(self) -> np.ndarray | None:
+        """The byte each grey value is stored as for this input (None: itself)."""
         return GREY_TO_TV_RANGE if self.pix_fmt_in == "yuv420p" else None
 
     def from_grey(self, picture: np.ndarray) -> np.ndarray:
-        """A grey picture (H, W) of uint8 as this input reads it (``levels`` and ``frame_tail`` applied)."""
-        if self.levels is None:
+        """A grey picture (H, W) of uint8 as this input reads it (``stored_as`` and ``frame_tail`` applied)."""
+        if self.stored_as is None:
             return picture
-        tail = np.frombuffer(self.frame_tail, dtype=np.uint8)
-        return np.concatenate([self.levels[picture].reshape(-1), tail])
+        return np.concatenate([self.stored_as[picture].reshape(-1), np.frombuffer(self.frame_tail, dtype=np.uint8)])
 
     @property
     def frame_bytes(self) -> int:
@@ -288,11 +287,11 @@ def _grow_pipe(fd: int) -> int | None:
         import fcntl
 
         try:
-            fcntl.fcntl(fd, 1031, 1 << 20)  # F_SETPIPE_SZ
+            fcntl.fcntl(fd, fcntl.F_SETPIPE_SZ, 1 << 20)
         except OSError:
             pass  # over /proc/sys/fs/pipe-max-size: the pipe keeps its size
-        return fcntl.fcntl(fd, 1032)  # F_GETPIPE_SZ
-    except (ImportError, OSError):
+        return fcntl.fcntl(fd, fcntl.F_GETPIPE_SZ)
+    except (ImportError, AttributeError, OSError):  # not Linux
         return None
 
 

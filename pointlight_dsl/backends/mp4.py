@@ -244,13 +244,13 @@ def plan(job) -> Plan:
     return Plan(width, height, radius, dot[:channels], bg[:channels], settings, o.fidelity, styles, patch)
 
 
-def renderer_for(display, p: Plan, levels: np.ndarray | None = None) -> DiscRenderer | ShapeRenderer:
-    """The renderer for a plan (the picture in the canvas's top-left corner), drawing through ``levels``."""
+def renderer_for(display, p: Plan, stored_as: np.ndarray | None = None) -> DiscRenderer | ShapeRenderer:
+    """The renderer for a plan (the picture in the canvas's top-left corner); grey stored as ``stored_as``."""
     mapping = PixelMapping(p.width_px, p.height_px, display.field)
     canvas = (p.settings.width_px, p.settings.height_px)
     if p.looks is not None:
-        return ShapeRenderer(mapping, p.looks, len(p.dot), canvas=canvas, levels=levels)
-    return DiscRenderer(mapping, p.radius_px, p.dot, p.background, canvas=canvas, levels=levels)
+        return ShapeRenderer(mapping, p.looks, len(p.dot), canvas=canvas, stored_as=stored_as)
+    return DiscRenderer(mapping, p.radius_px, p.dot, p.background, canvas=canvas, stored_as=stored_as)
 
 
 def frames_per_block(settings: EncoderSettings) -> int:
@@ -268,7 +268,7 @@ def blocks(display, p: Plan) -> Iterator[np.ndarray]:
     # Two buffers: the encoder may hand a block to ffmpeg without a copy, and
     # then its memory is ffmpeg's to read until the next block is written.
     s = p.settings
-    out = renderer_for(display, p, s.levels).sample_blocks(chunks, frames_per_block(s), ring=2, tail=s.frame_tail)
+    out = renderer_for(display, p, s.stored_as).sample_blocks(chunks, frames_per_block(s), ring=2, tail=s.frame_tail)
     return out if p.photodiode is None else _with_patch(out, p.photodiode, s)
 
 
@@ -284,14 +284,14 @@ def patch_reached(display, p: Plan) -> bool:
 def _with_patch(blocks_: Iterator[np.ndarray], patch, settings: EncoderSettings) -> Iterator[np.ndarray]:
     """Each frame with the patch at its level: white on even frames, black on odd."""
     left, top, right, bottom = patch.box
-    w, h, levels = settings.width_px, settings.height_px, settings.levels
+    w, h, stored_as = settings.width_px, settings.height_px, settings.stored_as
     count = 0
     for block in blocks_:
         # A view of the pixels: with yuv420p's chroma after each frame, the first w*h bytes.
         pictures = block[:, : w * h].reshape(len(block), h, w) if block.ndim == 2 else block
         for i in range(len(block)):
             level = patch.level(count + i)
-            pictures[i, top:bottom, left:right] = level if levels is None else levels[level]
+            pictures[i, top:bottom, left:right] = level if stored_as is None else stored_as[level]
         count += len(block)
         yield block
 

@@ -31,7 +31,7 @@ import numpy as np
 
 from ..diagnostics import Diagnostic, SpecError
 from ..ir import Appearance, Display, Monitor
-from ..raster import PixelMapping, frame_ring
+from ..raster import PixelMapping, frame_ring, stored
 
 W_STEPS = 4096
 GAUSS_CUT = 4.0  # sigmas
@@ -224,18 +224,14 @@ def quantised(w: np.ndarray) -> np.ndarray:
 class ShapeRenderer:
     """Frames of a display's dots in its `Looks`, into a ring of buffers (as `raster.DiscRenderer`)."""
 
-    def __init__(self, mapping: PixelMapping, looks_: Looks, channels: int, canvas: tuple[int, int] | None = None, levels: np.ndarray | None = None):
+    def __init__(self, mapping: PixelMapping, looks_: Looks, channels: int, canvas: tuple[int, int] | None = None, stored_as: np.ndarray | None = None):
         self.mapping = mapping
         self.looks = looks_
         self.width, self.height = mapping.width_px, mapping.height_px
         self.canvas = canvas or (self.width, self.height)
         self.channels = channels
         self.n_styles = len(looks_.styles)
-        self.table = looks_.tables(channels)
-        if levels is not None:  # as DiscRenderer's: grey frames in the encoder's range
-            if channels != 1:
-                raise ValueError("levels apply to grey frames only")
-            self.table = levels[self.table]
+        self.table = stored(looks_.tables(channels), stored_as, channels)
         self.table_flat = self.table[:, 0] if channels == 1 else self.table
         self.background = self.table[0]
         self.style_of_dot = np.asarray(looks_.style_of_dot or (0,), dtype=np.int64)
